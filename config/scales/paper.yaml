@@ -1,0 +1,33 @@
+# The paper's numbers (sections 4-6).  About 11-12 h on 2 cores; see README.
+evolution:
+  runs: 20               # seeds 1..20
+  generations: 10000
+  population: 100
+  n_parents: 5
+  copies: 20
+  mutation_rate: 0.25
+  mutation_sigma: 1.0
+  theta_n: 4
+  trials_per_duplet: 4   # 10 duplets x 4 = 40 trials
+  noise_scale: 1.0
+  checkpoint_every: 100
+selection:
+  first_generation: 5000
+  stride: 1              # every generation of the second half, as in the paper
+  theta_n: 8
+  trials_per_duplet: 1000
+  chunks: 20
+  seed: 1001
+posteval:
+  theta_n: 8
+  trials_per_duplet: 1000
+  seed: 2002
+noise:
+  levels: [0.0, 0.001, 0.003, 0.01, 0.03, 0.05, 0.1, 0.15, 0.2, 0.3, 0.5, 1.0, 1.5]
+  trials: 1000
+  seed: 3003
+phases:
+  trials: 1000
+  seed: 4004
+snapshots:
+  seed: 5005

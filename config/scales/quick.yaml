@@ -1,0 +1,33 @@
+# Default scale: the whole DAG in under 30 min on 2 cores.
+evolution:
+  runs: 4
+  generations: 600
+  population: 100
+  n_parents: 5
+  copies: 20
+  mutation_rate: 0.25
+  mutation_sigma: 1.0
+  theta_n: 4
+  trials_per_duplet: 4
+  noise_scale: 1.0
+  checkpoint_every: 50
+selection:
+  first_generation: 300
+  stride: 10
+  theta_n: 8
+  trials_per_duplet: 20
+  chunks: 2
+  seed: 1001
+posteval:
+  theta_n: 8
+  trials_per_duplet: 200
+  seed: 2002
+noise:
+  levels: [0.0, 0.001, 0.003, 0.01, 0.03, 0.05, 0.1, 0.15, 0.2, 0.3, 0.5, 1.0, 1.5]
+  trials: 1000
+  seed: 3003
+phases:
+  trials: 200
+  seed: 4004
+snapshots:
+  seed: 5005

@@ -1,0 +1,33 @@
+# CI scale: the whole DAG in a few minutes.  Numbers mean nothing here.
+evolution:
+  runs: 2
+  generations: 6
+  population: 100
+  n_parents: 5
+  copies: 20
+  mutation_rate: 0.25
+  mutation_sigma: 1.0
+  theta_n: 4
+  trials_per_duplet: 4
+  noise_scale: 1.0
+  checkpoint_every: 2
+selection:
+  first_generation: 3
+  stride: 1
+  theta_n: 8
+  trials_per_duplet: 2
+  chunks: 2
+  seed: 1001
+posteval:
+  theta_n: 8
+  trials_per_duplet: 10
+  seed: 2002
+noise:
+  levels: [0.0, 0.001, 0.003, 0.01, 0.03, 0.05, 0.1, 0.3, 1.0, 1.5]
+  trials: 64
+  seed: 3003
+phases:
+  trials: 32
+  seed: 4004
+snapshots:
+  seed: 5005

@@ -1,0 +1,82 @@
+"""The ``sbotlab`` command line: ``sbotlab <command> [options]``.
+
+Each stage module registers its own subcommands through ``register(subparsers)``.
+Bad arguments exit with status 2 and a message naming the problem.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import sys
+from pathlib import Path
+
+# Modules that contribute subcommands, in the order they appear in --help.
+COMMAND_MODULES = (
+    "sbotlab.demo",
+    "sbotlab.evolve",
+    "sbotlab.analyses.selection",
+    "sbotlab.analyses.posteval",
+    "sbotlab.analyses.noise",
+    "sbotlab.analyses.phases",
+    "sbotlab.figures",
+)
+
+
+def load_workflow_config(path) -> dict:
+    """The resolved workflow config a command was run under (JSON or YAML file), for provenance."""
+    if path is None:
+        return {}
+    p = Path(path)
+    if not p.exists():
+        raise SystemExit(f"error: workflow config not found: {p}")
+    text = p.read_text()
+    if p.suffix == ".json":
+        return json.loads(text)
+    import yaml
+
+    return yaml.safe_load(text) or {}
+
+
+def writable_output(parser: argparse.ArgumentParser, path) -> Path:
+    """Check that ``path``'s folder exists or can be made and is writable; parser.error (exit 2) otherwise."""
+    p = Path(path)
+    folder = p.parent
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        parser.error(f"cannot create output folder {folder}: {exc.strerror}")
+    import os
+
+    if not os.access(folder, os.W_OK):
+        parser.error(f"output folder is not writable: {folder}")
+    if p.exists() and p.is_dir():
+        parser.error(f"output path is a folder: {p}")
+    return p
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="sbotlab", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", metavar="command")
+    sub.required = True
+    for name in COMMAND_MODULES:
+        try:
+            module = importlib.import_module(name)
+        except ModuleNotFoundError as exc:
+            if exc.name == name:
+                continue  # stage not installed in this version
+            raise
+        module.register(sub)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    args._parser = parser
+    result = args.func(args)
+    return int(result or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,125 @@
+"""Continuous-time recurrent neural network of the paper (section 4, eq. 1).
+
+11 inputs (I1 = GA, I2 = GG, I3..I10 = camera sectors, I11 = GS), 10 fully
+connected hidden neurons, 3 outputs.  Forward Euler with dt = 0.2 s.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+import jax.numpy as jnp
+
+N_INPUTS = 11
+N_HIDDEN = 10
+N_OUTPUTS = 3
+DT = 0.2
+GENE_RANGE = 10.0
+
+# Genotype layout: (name, shape), in gene order.  w[j, i] is the weight j -> i.
+LAYOUT = (
+    ("w_in", (N_INPUTS, N_HIDDEN)),
+    ("w_rec", (N_HIDDEN, N_HIDDEN)),
+    ("w_out", (N_HIDDEN, N_OUTPUTS)),
+    ("tau", (N_HIDDEN,)),
+    ("bias", (N_HIDDEN,)),
+    ("out_bias", (N_OUTPUTS,)),
+)
+GENOTYPE_LENGTH = sum(int(np.prod(shape)) for _, shape in LAYOUT)  # 263
+
+# tau = dt * 10**((g + 10) / 10): g in [-10, 10] maps log-uniformly onto
+# [0.2 s, 20 s].  tau >= dt keeps the Euler leak factor dt/tau <= 1, so the
+# integration never overshoots or oscillates numerically.
+TAU_MIN = DT
+TAU_DECADES = 2.0
+
+
+class Params(NamedTuple):
+    """Decoded network parameters (a JAX pytree)."""
+
+    w_in: jnp.ndarray  # (11, 10)
+    w_rec: jnp.ndarray  # (10, 10)
+    w_out: jnp.ndarray  # (10, 3)
+    tau: jnp.ndarray  # (10,)
+    bias: jnp.ndarray  # (10,)
+    out_bias: jnp.ndarray  # (3,)
+
+
+def validate_genotypes(genotypes) -> np.ndarray:
+    """Return genotypes as a float32 array of shape (G, 263); raise ValueError otherwise."""
+    g = np.asarray(genotypes, dtype=np.float64)
+    if g.ndim == 1:
+        g = g[None, :]
+    if g.ndim != 2 or g.shape[1] != GENOTYPE_LENGTH:
+        raise ValueError(
+            f"genotype must have {GENOTYPE_LENGTH} genes, got array of shape {np.shape(genotypes)}"
+        )
+    if not np.all(np.isfinite(g)):
+        bad = np.argwhere(~np.isfinite(g))[0]
+        raise ValueError(f"genotype holds a non-finite gene (NaN or inf) at index {tuple(int(i) for i in bad)}")
+    return g.astype(np.float32)
+
+
+def gene_to_tau(gene):
+    """Map a gene in [-10, 10] to a decay constant in [0.2, 20] s (log-uniform)."""
+    g = jnp.clip(gene, -GENE_RANGE, GENE_RANGE)
+    return TAU_MIN * 10.0 ** ((g + GENE_RANGE) / (2 * GENE_RANGE) * TAU_DECADES)
+
+
+def decode(genotype) -> Params:
+    """Decode one genotype (263,) into Params.
+
+    A batch of genotypes (G, 263) decodes to fields with the batch axis last,
+    e.g. ``w_in`` of shape (11, 10, G): the engine keeps every batch axis
+    trailing so that XLA vectorises along it.
+    """
+    g = jnp.asarray(genotype, dtype=jnp.float32)
+    if g.shape[-1] != GENOTYPE_LENGTH:
+        raise ValueError(f"genotype must have {GENOTYPE_LENGTH} genes, got shape {g.shape}")
+    lead = g.shape[:-1]
+    g = jnp.moveaxis(g, -1, 0)  # (263, *batch)
+    parts = {}
+    start = 0
+    for name, shape in LAYOUT:
+        size = int(np.prod(shape))
+        parts[name] = g[start:start + size].reshape(shape + lead)
+        start += size
+    parts["tau"] = gene_to_tau(parts["tau"])
+    return Params(**parts)
+
+
+def sigmoid(x):
+    """Z(x) = 1 / (1 + exp(-x))."""
+    return 1.0 / (1.0 + jnp.exp(-x))
+
+
+def _matvec(x, w):
+    """sum_j x[..., j, *B] w[j, i, *B] -> (..., i, *B), batch axes *B trailing.
+
+    Unrolled multiply-adds rather than a dot: every robot and every output
+    goes through the same arithmetic in the same order, which keeps the two
+    robots bitwise symmetric, and with the batch as the last (contiguous)
+    axis XLA vectorises it about 3x faster than a batched dot.
+    """
+    n_batch = w.ndim - 2
+    axis = x.ndim - n_batch - 1
+    acc = None
+    for j in range(w.shape[0]):
+        term = jnp.expand_dims(jnp.take(x, j, axis=axis), axis) * w[j]
+        acc = term if acc is None else acc + term
+    return acc
+
+
+def step(params: Params, y, inputs, dt: float = DT):
+    """One Euler step of eq. (1).
+
+    Returns (y_next, outputs), outputs = Z(sum_j w_out[j, i] Z(y_next_j + bias_j) + out_bias_i).
+
+    Shapes: y (..., 10, *B), inputs (..., 11, *B) with params fields (11, 10, *B)
+    etc.; leading axes (the robot axis) broadcast against the parameters.
+    """
+    firing = sigmoid(y + params.bias)
+    dydt = (-y + _matvec(inputs, params.w_in) + _matvec(firing, params.w_rec)) / params.tau
+    y_next = y + dt * dydt
+    outputs = sigmoid(_matvec(sigmoid(y_next + params.bias), params.w_out) + params.out_bias)
+    return y_next, outputs

@@ -1,0 +1,333 @@
+"""Batch evaluation: G genotypes x N trials through the JAX engine.
+
+Each trial is fully described by its duplet, its starting distance and its
+key.  Keys are counter-based: folded from (seed, stream..., duplet index,
+repeat), so a trial's noise never depends on which batch or process ran it.
+Batches are padded to a multiple of ``PAD_MULTIPLE`` rows: XLA's CPU code
+takes other paths for small or ragged batches, and padding makes every row
+bitwise equal to the same row in any other batch.
+"""
+from __future__ import annotations
+
+from functools import partial
+from typing import NamedTuple, Sequence
+
+import numpy as np
+import xarray as xr
+
+from . import _jaxsetup  # noqa: F401
+import jax
+import jax.numpy as jnp
+
+from . import ctrnn, fitness, orientations, world
+
+PAD_MULTIPLE = 64
+MAX_CHUNK = 4096  # rows per compiled batch; a multiple of PAD_MULTIPLE
+DISTANCE_RANGE = (25.0, 30.0)
+
+
+class Trials(NamedTuple):
+    """Trial conditions, one entry per trial (NumPy arrays)."""
+
+    alpha: np.ndarray  # (N,) rad, s-bot L
+    beta: np.ndarray  # (N,) rad, s-bot R
+    distance: np.ndarray  # (N,) cm, centre to centre
+    key: np.ndarray  # (N, 2) uint32 raw threefry key of the trial's noise
+    duplet: np.ndarray  # (N,) index into the duplet set used to build the trials
+    repeat: np.ndarray  # (N,) repeat number within the duplet
+
+    def __len__(self) -> int:
+        return int(np.shape(self.alpha)[0])
+
+    def subset(self, index) -> "Trials":
+        return Trials(*(np.asarray(a)[index] for a in self))
+
+
+def _validate_seed(seed) -> int:
+    if isinstance(seed, bool) or int(seed) != seed or not 0 <= int(seed) < 2**32:
+        raise ValueError(f"seed must be an integer in [0, 2**32), got {seed!r}")
+    return int(seed)
+
+
+@partial(jax.jit, static_argnums=(1,))
+def _trial_keys(base, n_rep, duplet_idx):
+    def one(d, r):
+        k = jax.random.fold_in(jax.random.fold_in(base, d), r)
+        dist_key, sim_key = jax.random.split(k)
+        u = jax.random.uniform(dist_key, ())
+        return jax.random.key_data(sim_key), u
+
+    rep = jnp.arange(n_rep)
+    return jax.vmap(lambda d: jax.vmap(lambda r: one(d, r))(rep))(duplet_idx)
+
+
+def make_trials(
+    seed: int,
+    duplets,
+    repeats: int,
+    stream: Sequence[int] = (),
+    distance_range: tuple[float, float] = DISTANCE_RANGE,
+) -> Trials:
+    """``repeats`` trials for each duplet, keyed by (seed, *stream, duplet index, repeat).
+
+    ``stream`` separates independent uses of one seed, e.g. (generation,) in
+    evolution.  The distance is drawn from U[distance_range] with the trial's key.
+    """
+    seed = _validate_seed(seed)
+    d = orientations.validate_duplets(duplets)
+    if int(repeats) != repeats or repeats < 1:
+        raise ValueError(f"repeats must be a positive integer, got {repeats!r}")
+    lo, hi = map(float, distance_range)
+    if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo <= hi):
+        raise ValueError(f"distance_range must satisfy 0 < low <= high, got {distance_range!r}")
+    base = jax.random.key(seed)
+    for s in stream:
+        base = jax.random.fold_in(base, _validate_seed(s))
+    keys, u = _trial_keys(base, int(repeats), jnp.arange(len(d)))
+    keys = np.asarray(keys, dtype=np.uint32).reshape(-1, 2)
+    u = np.asarray(u, dtype=np.float64).reshape(-1)
+    duplet_idx = np.repeat(np.arange(len(d)), repeats)
+    return Trials(
+        alpha=d[duplet_idx, 0],
+        beta=d[duplet_idx, 1],
+        distance=lo + (hi - lo) * u,
+        key=keys,
+        duplet=duplet_idx,
+        repeat=np.tile(np.arange(repeats), len(d)),
+    )
+
+
+def world_params(noise_scale: float = 1.0, **overrides) -> world.WorldParams:
+    """WorldParams with a validated noise scale."""
+    ns = float(noise_scale)
+    if not np.isfinite(ns) or ns < 0:
+        raise ValueError(f"noise_scale must be a finite number >= 0, got {noise_scale!r}")
+    return world.WorldParams(noise_scale=ns, **overrides)
+
+
+def _validate_trials(trials: Trials) -> Trials:
+    if not isinstance(trials, Trials):
+        raise ValueError(f"trials must be a sbotlab.evaluate.Trials, got {type(trials).__name__}")
+    if len(trials) == 0:
+        raise ValueError("a batch needs at least one trial, got zero trials")
+    orientations.validate_duplets(np.stack([trials.alpha, trials.beta], axis=1))
+    if np.any(~np.isfinite(trials.distance)) or np.any(np.asarray(trials.distance) <= 0):
+        raise ValueError("trial distances must be finite and positive")
+    return trials
+
+
+def _split_keys(key_data):
+    """Per-trial (reset, run) keys from raw key data (N, 2)."""
+    keys = jax.random.wrap_key_data(key_data)
+    pair = jax.vmap(jax.random.split)(keys)
+    return pair[:, 0], pair[:, 1]
+
+
+def _step_keys(run_keys, t):
+    return jax.vmap(jax.random.fold_in, in_axes=(0, None))(run_keys, t)
+
+
+def _freeze(done, old, new):
+    """Finished trials keep their final state (done has the batch shape, which trails)."""
+    return jax.tree.map(lambda o, n: jnp.where(done, o, n), old, new)
+
+
+@jax.jit
+def _run_rows(nets, row_genotype, alpha, beta, distance, keys, w):
+    """Run a batch of trials to their end; the batch axis is last everywhere."""
+    net = jax.tree.map(lambda p: jnp.take(p, row_genotype, axis=-1), nets)
+    params = world.Params(net=net, world=w)
+    reset_keys, run_keys = _split_keys(keys)
+    state = world.reset(params, reset_keys, alpha, beta, distance)
+
+    def body(carry):
+        s, t = carry
+        new, _ = world.step(params, s, _step_keys(run_keys, t))
+        return _freeze(s.done, s, new), t + 1
+
+    final, _ = jax.lax.while_loop(lambda c: ~jnp.all(c[0].done), body, (state, jnp.int32(0)))
+    return (
+        world.distance_between(final),
+        final.n_collisions,
+        final.n_contacts,
+        final.gripper,
+        final.t,
+        final.gs_steps,
+    )
+
+
+def _padded_chunks(n_rows: int):
+    """(start, stop, padded_size) chunks covering n_rows."""
+    for start in range(0, n_rows, MAX_CHUNK):
+        stop = min(start + MAX_CHUNK, n_rows)
+        size = stop - start
+        yield start, stop, -(-size // PAD_MULTIPLE) * PAD_MULTIPLE
+
+
+def _pad(a, size):
+    a = np.asarray(a)
+    if len(a) == size:
+        return a
+    return np.concatenate([a, np.repeat(a[-1:], size - len(a), axis=0)])
+
+
+RESULT_FIELDS = ("d_rr", "n_collisions", "n_contacts", "gripper", "end_step", "gs_steps")
+
+
+def run_trials(genotypes, trials: Trials, noise_scale: float = 1.0, world_overrides=None) -> dict:
+    """Raw per-trial results, arrays of shape (G, N), without fitness."""
+    g = ctrnn.validate_genotypes(genotypes)
+    trials = _validate_trials(trials)
+    w = world_params(noise_scale, **(world_overrides or {}))
+    nets = ctrnn.decode(jnp.asarray(g))
+    G, N = g.shape[0], len(trials)
+    row_g = np.repeat(np.arange(G, dtype=np.int32), N)
+    row_t = np.tile(np.arange(N), G)
+    cols = (
+        np.asarray(trials.alpha, np.float32)[row_t],
+        np.asarray(trials.beta, np.float32)[row_t],
+        np.asarray(trials.distance, np.float32)[row_t],
+        np.asarray(trials.key, np.uint32)[row_t],
+    )
+    w_tree = jax.tree.map(lambda x: jnp.asarray(x, jnp.float32), w)
+    out = {name: [] for name in RESULT_FIELDS}
+    for start, stop, size in _padded_chunks(G * N):
+        args = [_pad(row_g[start:stop], size)] + [_pad(c[start:stop], size) for c in cols]
+        res = _run_rows(nets, *args, w_tree)
+        for name, value in zip(RESULT_FIELDS, res):
+            out[name].append(np.asarray(value)[: stop - start])
+    return {name: np.concatenate(v).reshape(G, N) for name, v in out.items()}
+
+
+def evaluate(genotypes, trials: Trials, noise_scale: float = 1.0, world_overrides=None) -> xr.Dataset:
+    """Per-trial records of G genotypes on N trials, as an xarray Dataset (genotype, trial)."""
+    raw = run_trials(genotypes, trials, noise_scale, world_overrides)
+    gripped = raw["gripper"] >= 0
+    T = raw["end_step"]
+    A = fitness.aggregation(raw["d_rr"])
+    C = fitness.collision(raw["n_collisions"])
+    S = fitness.self_assembly(gripped, raw["gs_steps"], T)
+    dims = ("genotype", "trial")
+    ds = xr.Dataset(
+        {
+            "F": (dims, A * C * S, {"long_name": "trial fitness F = A C S (eq. 4)"}),
+            "A": (dims, A, {"long_name": "aggregation component (eq. 5)"}),
+            "C": (dims, C, {"long_name": "collision component (eq. 6)"}),
+            "S": (dims, S, {"long_name": "self-assembly component (eq. 7)"}),
+            "d_rr": (dims, raw["d_rr"].astype(np.float64), {"units": "cm", "long_name": "final centre distance"}),
+            "n_collisions": (dims, raw["n_collisions"].astype(np.int32), {"long_name": "penalised collisions"}),
+            "n_contacts": (dims, raw["n_contacts"].astype(np.int32), {"long_name": "accepted grasping contacts"}),
+            "gripped": (dims, gripped, {"long_name": "a grip was achieved"}),
+            "gripper": (dims, raw["gripper"].astype(np.int8), {"long_name": "gripping robot: 0 L, 1 R, -1 none"}),
+            "end_step": (dims, T.astype(np.int32), {"long_name": "steps the trial ran (T)"}),
+            "gs_steps": (dims, raw["gs_steps"].astype(np.int32), {"long_name": "steps with GS active (sum K(t))"}),
+        },
+        coords=_trial_coords(trials),
+        attrs={"noise_scale": float(noise_scale)},
+    )
+    return ds
+
+
+def _trial_coords(trials: Trials) -> dict:
+    return {
+        "alpha": ("trial", np.degrees(trials.alpha), {"units": "degree", "long_name": "orientation of s-bot L"}),
+        "beta": ("trial", np.degrees(trials.beta), {"units": "degree", "long_name": "orientation of s-bot R"}),
+        "distance": ("trial", np.asarray(trials.distance, np.float64), {"units": "cm", "long_name": "initial distance"}),
+        "duplet": ("trial", np.asarray(trials.duplet, np.int32)),
+        "repeat": ("trial", np.asarray(trials.repeat, np.int32)),
+    }
+
+
+def mean_fitness(genotypes, trials: Trials, noise_scale: float = 1.0, world_overrides=None) -> np.ndarray:
+    """Mean F over the trials for each genotype, shape (G,): the GA's fitness."""
+    raw = run_trials(genotypes, trials, noise_scale, world_overrides)
+    F = fitness.trial_fitness(raw["d_rr"], raw["n_collisions"], raw["gripper"] >= 0, raw["gs_steps"], raw["end_step"])
+    return F.mean(axis=1)
+
+
+# ---------------------------------------------------------------- recording
+
+
+@partial(jax.jit, static_argnums=(6,))
+def _record_rows(net, alpha, beta, distance, keys, w, max_steps):
+    # One genotype for the whole batch: a trailing axis of 1 broadcasts over trials.
+    params = world.Params(net=jax.tree.map(lambda p: p[..., None], net), world=w)
+    reset_keys, run_keys = _split_keys(keys)
+    state = world.reset(params, reset_keys, alpha, beta, distance)
+
+    def body(s, t):
+        new, info = world.step(params, s, _step_keys(run_keys, t))
+        active = ~s.done
+        new = _freeze(s.done, s, new)
+        frame = (new.pos, new.head, new.aperture, new.y, info.inputs, info.outputs,
+                 info.collision & active, info.contact & active, active)
+        return new, frame
+
+    final, frames = jax.lax.scan(body, state, jnp.arange(max_steps))
+    # scan stacks steps first; put the trial (batch) axis first for the dataset.
+    frames = tuple(jnp.moveaxis(f, -1, 0) for f in frames)
+    return jnp.moveaxis(state.pos, -1, 0), jnp.moveaxis(state.head, -1, 0), frames, (final.gripper, final.t, final.n_collisions)
+
+
+def record(genotype, trials: Trials, noise_scale: float = 1.0, world_overrides=None) -> xr.Dataset:
+    """Per-step traces of one genotype on the given trials.
+
+    Step 0 is the initial configuration; step t >= 1 is the state after t
+    cycles.  Steps after a trial ended repeat its final state, with
+    ``active`` False.
+    """
+    g = ctrnn.validate_genotypes(genotype)
+    if g.shape[0] != 1:
+        raise ValueError(f"record() takes one genotype, got {g.shape[0]}")
+    trials = _validate_trials(trials)
+    w = world_params(noise_scale, **(world_overrides or {}))
+    net = ctrnn.decode(jnp.asarray(g[0]))
+    w_tree = jax.tree.map(lambda x: jnp.asarray(x, jnp.float32), w)
+    N = len(trials)
+    cols = (
+        np.asarray(trials.alpha, np.float32),
+        np.asarray(trials.beta, np.float32),
+        np.asarray(trials.distance, np.float32),
+        np.asarray(trials.key, np.uint32),
+    )
+    parts = []
+    for start, stop, size in _padded_chunks(N):
+        res = _record_rows(net, *(_pad(c[start:stop], size) for c in cols), w_tree, int(w.max_steps))
+        parts.append(jax.tree.map(lambda x: np.asarray(x)[: stop - start], res))
+    pos0, head0, frames, final = (jax.tree.map(lambda *xs: np.concatenate(xs), *[p[i] for p in parts]) for i in range(4))
+    final_gripper, final_t, final_collisions = final
+    pos, head, aperture, y, inputs, outputs, collision, contact, active = frames
+    steps = np.arange(int(w.max_steps) + 1)
+    pos = np.concatenate([pos0[:, None], pos], axis=1)
+    head = np.concatenate([head0[:, None], head], axis=1)
+    aperture = np.concatenate([np.ones((N, 1, 2), np.float32), aperture], axis=1)
+    y = np.concatenate([np.zeros((N, 1, 2, ctrnn.N_HIDDEN), np.float32), y], axis=1)
+    pad_io = lambda a: np.concatenate([a, a[:, -1:]], axis=1)  # inputs/outputs of step t drive t -> t+1
+    ds = xr.Dataset(
+        {
+            "pos": (("trial", "step", "robot", "xy"), pos, {"units": "cm"}),
+            "heading": (("trial", "step", "robot"), np.degrees(np.arctan2(head[..., 1], head[..., 0])).astype(np.float32), {"units": "degree"}),
+            "aperture": (("trial", "step", "robot"), aperture, {"long_name": "gripper aperture, 1 open"}),
+            "y": (("trial", "step", "robot", "neuron"), y, {"long_name": "hidden-neuron state"}),
+            "inputs": (("trial", "step", "robot", "input"), pad_io(inputs), {"long_name": "network inputs read at this step"}),
+            "outputs": (("trial", "step", "robot", "output"), pad_io(outputs), {"long_name": "network outputs Z(o) at this step"}),
+            "collision": (("trial", "step"), np.concatenate([np.zeros((N, 1), bool), collision], axis=1)),
+            "contact": (("trial", "step"), np.concatenate([np.zeros((N, 1), bool), contact], axis=1)),
+            "active": (("trial", "step"), np.concatenate([np.ones((N, 1), bool), active], axis=1)),
+            "gripper": (("trial",), final_gripper.astype(np.int8)),
+            "end_step": (("trial",), final_t.astype(np.int32)),
+            "n_collisions": (("trial",), final_collisions.astype(np.int32)),
+        },
+        coords={
+            "step": ("step", steps),
+            "time": ("step", steps * float(w.dt), {"units": "s"}),
+            "robot": ("robot", ["L", "R"]),
+            "xy": ("xy", ["x", "y"]),
+            "neuron": ("neuron", np.arange(1, ctrnn.N_HIDDEN + 1)),
+            "input": ("input", ["GA", "GG"] + [f"CAM{i}" for i in range(1, 9)] + ["GS"]),
+            "output": ("output", ["left", "right", "gripper"]),
+            **_trial_coords(trials),
+        },
+        attrs={"noise_scale": float(noise_scale)},
+    )
+    return ds

@@ -1,0 +1,120 @@
+"""Dataset I/O: atomic netCDF writes with provenance, and loud reads."""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import tempfile
+from datetime import datetime, timezone
+from pathlib import Path
+
+import xarray as xr
+
+from . import __version__
+
+ENGINE = "h5netcdf"
+
+
+def git_commit(cwd: str | os.PathLike | None = None) -> str:
+    """The commit of the source tree, with '-dirty' if it has uncommitted changes; 'unknown' outside git."""
+    cwd = cwd or Path(__file__).resolve().parent
+    try:
+        commit = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=cwd, capture_output=True, text=True, check=True, timeout=10
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=cwd, capture_output=True, text=True, check=True, timeout=10,
+        ).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return commit + ("-dirty" if dirty else "")
+
+
+def provenance(config=None, seed=None) -> dict:
+    """Attributes every sbotlab dataset carries."""
+    attrs = {
+        "sbotlab_version": __version__,
+        "git_commit": git_commit(),
+        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "config": json.dumps(config if config is not None else {}, sort_keys=True, default=str),
+    }
+    if seed is not None:
+        attrs["seed"] = int(seed)
+    return attrs
+
+
+def atomic_path(path: str | os.PathLike):
+    """A temporary path in the same folder, to be renamed onto ``path`` when complete."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    return Path(tmp)
+
+
+def commit_atomic(tmp: Path, path: str | os.PathLike) -> None:
+    """fsync ``tmp`` and rename it onto ``path`` (atomic on POSIX)."""
+    with open(tmp, "rb") as fh:
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def write_dataset(ds: xr.Dataset, path, config=None, seed=None, extra_attrs=None) -> Path:
+    """Write ``ds`` to ``path`` as netCDF (h5netcdf) atomically, adding provenance attributes.
+
+    Nothing is ever left half-written under ``path``: the data goes to a
+    temporary file in the same folder, which is renamed when complete.
+    """
+    path = Path(path)
+    ds = ds.copy()
+    ds.attrs.update(provenance(config, seed))
+    if extra_attrs:
+        ds.attrs.update(extra_attrs)
+    tmp = atomic_path(path)
+    try:
+        ds.to_netcdf(tmp, engine=ENGINE)
+        commit_atomic(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return path
+
+
+def write_bytes_atomic(data: bytes, path) -> Path:
+    path = Path(path)
+    tmp = atomic_path(path)
+    try:
+        tmp.write_bytes(data)
+        commit_atomic(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return path
+
+
+class DatasetError(ValueError):
+    """A dataset is missing, unreadable or lacks what the caller needs."""
+
+
+def open_dataset(path, required=(), load=True) -> xr.Dataset:
+    """Open a sbotlab dataset; raise DatasetError naming the file if it is missing, corrupt or incomplete."""
+    path = Path(path)
+    if not path.exists():
+        raise DatasetError(f"dataset not found: {path}")
+    try:
+        ds = xr.open_dataset(path, engine=ENGINE)
+        if load:
+            ds = ds.load()
+            ds.close()
+    except Exception as exc:  # h5py / h5netcdf raise many types for a damaged file
+        raise DatasetError(f"cannot read dataset {path}: {exc}") from exc
+    missing = [name for name in required if name not in ds.variables]
+    if missing:
+        raise DatasetError(f"dataset {path} lacks required variables: {', '.join(missing)}")
+    return ds
+
+
+def dataset_config(ds: xr.Dataset) -> dict:
+    """The config a dataset was made with (its 'config' attribute, parsed)."""
+    return json.loads(ds.attrs.get("config", "{}"))

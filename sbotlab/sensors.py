@@ -1,0 +1,99 @@
+"""Sensors of section 3: the 8-sector camera and the gripper's GS / GG / GA.
+
+Every function works on one robot's view of its partner, expressed in the
+robot's own frame (forward, left), so the two robots of a trial run exactly
+the same arithmetic.  That is what keeps a symmetric start (alpha = beta,
+no noise) bitwise symmetric.
+"""
+from __future__ import annotations
+
+import jax.numpy as jnp
+
+N_SECTORS = 8
+SECTOR_WIDTH = 2.0 * jnp.pi / N_SECTORS
+TWO_PI = 2.0 * jnp.pi
+
+
+def relative(pos, head):
+    """Each robot's view of its partner: (forward, left, distance, bearing).
+
+    pos, head: (2, 2, *batch) arrays (robot, xy, ...); head holds unit vectors.
+    Results are (2, *batch).
+    bearing is in (-pi, pi], 0 = straight ahead, positive = to the left.
+    """
+    rel = pos[::-1] - pos
+    forward = head[:, 0] * rel[:, 0] + head[:, 1] * rel[:, 1]
+    left = head[:, 0] * rel[:, 1] - head[:, 1] * rel[:, 0]
+    distance = jnp.sqrt(rel[:, 0] * rel[:, 0] + rel[:, 1] * rel[:, 1])
+    bearing = jnp.arctan2(left, forward)
+    return forward, left, distance, bearing
+
+
+def camera(distance, bearing, radius, camera_range, dist_noise, angle_noise):
+    """The 8 normalised camera readings for each robot, shape (2, 8, *batch).
+
+    The partner is a blob of angular half-width asin(R / d).  It lights the
+    sector holding its (noisy) bearing and, if the blob reaches across the
+    nearer sector boundary, the neighbour on that side: never more than two
+    adjacent sectors.  Sector k covers bearings [k * 45, (k + 1) * 45) degrees,
+    counter-clockwise from the heading, so a partner dead ahead sits on the
+    boundary between CAM_1 (front left) and CAM_8 (front right).
+
+    The reading is the proximity 1 - d_blob / range of the nearest point of the
+    partner's LED ring (d_blob = d - R, plus distance noise); 0 when unseen.
+    """
+    d_blob = distance - radius + dist_noise
+    seen = d_blob <= camera_range
+    reading = jnp.where(seen, jnp.clip(1.0 - d_blob / camera_range, 0.0, 1.0), 0.0)
+
+    angle = jnp.mod(bearing + angle_noise, TWO_PI)
+    position = angle / SECTOR_WIDTH
+    sector = jnp.clip(jnp.floor(position), 0, N_SECTORS - 1).astype(jnp.int32)
+    within = position - sector  # in [0, 1)
+    lower_side = within < 0.5
+    neighbour = jnp.where(lower_side, sector - 1, sector + 1) % N_SECTORS
+    to_boundary = jnp.where(lower_side, within, 1.0 - within) * SECTOR_WIDTH
+    half_width = jnp.arcsin(jnp.clip(radius / jnp.maximum(distance, radius), 0.0, 1.0))
+    spills = to_boundary < half_width
+
+    # Arrays are (robot, *batch); the sector axis goes second.
+    idx = jnp.arange(N_SECTORS).reshape((1, N_SECTORS) + (1,) * (sector.ndim - 1))
+    main = (idx == sector[:, None]).astype(distance.dtype)
+    side = ((idx == neighbour[:, None]) & spills[:, None]).astype(distance.dtype)
+    return reading[:, None] * (main + side)
+
+
+def optical_barrier(gap, bearing, gs_range, gs_half_angle):
+    """GS: the partner's turret is between the claws (just ahead, within the mouth)."""
+    return (gap <= gs_range) & (jnp.abs(bearing) <= gs_half_angle)
+
+
+def in_socket(gap, bearing, socket_gap, impact_max, gripper_half_width):
+    """Partner's turret sits against this robot's gripper socket at an accepted angle.
+
+    |impact angle| <= impact_max for this robot, and this robot is not meeting
+    the partner's own gripper (the partner does not face it within
+    gripper_half_width): socket on turret, not gripper on gripper.
+    """
+    facing = jnp.abs(bearing) <= impact_max
+    partner_gripper_towards_me = jnp.abs(bearing[::-1]) <= gripper_half_width
+    return (gap <= socket_gap) & facing & ~partner_gripper_towards_me
+
+
+def claws_hit(forward, left, aperture, radius, claw_length, claw_base_angle):
+    """Do this robot's claws overlap the partner's turret?  shape (2, *batch).
+
+    Each claw is a segment that grows straight ahead from the body perimeter
+    at +-claw_base_angle, of length claw_length * (1 - aperture): fully
+    retracted when the gripper is open (aperture 1).
+    """
+    x0 = radius * jnp.cos(claw_base_angle)
+    x1 = x0 + claw_length * (1.0 - aperture)
+    lateral = radius * jnp.sin(claw_base_angle)
+    dx = jnp.clip(forward, x0, x1) - forward
+    out = claw_length * (1.0 - aperture) > 0.0
+    hit = jnp.zeros_like(out)
+    for side in (-1.0, 1.0):
+        dy = side * lateral - left
+        hit = hit | (dx * dx + dy * dy < radius * radius)
+    return hit & out

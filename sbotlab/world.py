@@ -1,0 +1,228 @@
+"""The minimal 2D two-s-bot simulator (sections 3 and 5).
+
+Every array is (robot, component..., *batch): the robot axis first, any
+batch axes last.  A single trial has no batch axes; the evaluator passes a
+whole batch of trials at once (batch axis trailing, so XLA vectorises along
+it) instead of vmapping, which measured about 3x faster on the CPU.
+
+``reset(params, key, alpha, beta, distance)`` and ``step(params, state, key)``
+are pure functions in the style of gymnax: all randomness comes from the key,
+all constants from ``params``.  Robot index 0 is s-bot L, index 1 is s-bot R.
+
+Geometry keeps a symmetric start exactly symmetric in floating point: the
+origin is the midpoint of the two robots (p_R = -p_L), headings are unit
+vectors (h_R = -h_L when alpha = beta), both robots perceive before either
+moves, and each robot's view of its partner is computed by the same code in
+its own frame.  Negation is exact, so with no noise the trial stays
+point-symmetric bit for bit.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from . import ctrnn, sensors
+
+DEG = np.pi / 180.0
+
+
+class WorldParams(NamedTuple):
+    """Physical constants and noise levels.  Paper values where the paper gives one."""
+
+    radius: float = 5.8  # turret radius, cm (diameter 11.6 cm)
+    wheel_base: float = 8.8  # distance between the treels, cm (not in the paper)
+    max_speed: float = 3.2  # cm/s
+    dt: float = 0.2  # s
+    camera_range: float = 50.0  # cm
+    gs_range: float = 2.0  # cm between the two turrets' surfaces
+    gs_half_angle: float = 15.0 * DEG
+    socket_gap: float = 1.0  # cm; larger than one step's travel (0.64 cm)
+    impact_max: float = 10.0 * DEG  # accepted impact angle, section 3
+    gripper_half_width: float = 15.0 * DEG
+    claw_length: float = 2.0  # cm the claws reach out when fully closed
+    claw_base_angle: float = 15.0 * DEG
+    gripper_rate: float = 0.2  # aperture change per step: 1 s from open to closed
+    dist_noise: float = 1.25  # cm, uniform +-
+    angle_noise: float = 1.5 * DEG  # uniform +-
+    motor_noise: float = 0.1  # uniform +- on Z(o1), Z(o2)
+    init_noise: float = 5.0 * DEG  # uniform +- on each initial orientation
+    noise_scale: float = 1.0  # multiplies all four noise terms
+    max_steps: int = 250
+    max_collisions: int = 20
+
+
+class State(NamedTuple):
+    pos: jnp.ndarray  # (2, 2, *B) cm
+    head: jnp.ndarray  # (2, 2, *B) unit heading vectors
+    aperture: jnp.ndarray  # (2, *B) 1 open .. 0 closed
+    ready: jnp.ndarray  # (2, *B) bool: partner entered the socket with the gripper open
+    y: jnp.ndarray  # (2, 10, *B) CTRNN hidden states
+    t: jnp.ndarray  # steps run
+    n_collisions: jnp.ndarray
+    n_contacts: jnp.ndarray  # accepted grasping contacts (not penalised)
+    gs_steps: jnp.ndarray  # sum over t of K(t)
+    gripper: jnp.ndarray  # -1 none, 0 L, 1 R
+    done: jnp.ndarray
+
+
+class StepInfo(NamedTuple):
+    """What happened in one step (for recording mode)."""
+
+    inputs: jnp.ndarray  # (2, 11, *B)
+    outputs: jnp.ndarray  # (2, 3, *B)
+    collision: jnp.ndarray  # penalised collision this step
+    contact: jnp.ndarray  # accepted grasping contact this step
+
+
+class Params(NamedTuple):
+    net: ctrnn.Params
+    world: WorldParams
+
+
+def uniform_noise(key, shape):
+    """U[-1, 1] numbers of ``shape + key.shape``: one independent stream per key."""
+    draw = lambda k: jax.random.uniform(k, shape, minval=-1.0, maxval=1.0)
+    if key.ndim == 0:
+        return draw(key)
+    u = jax.vmap(draw)(key.reshape(-1)).reshape(key.shape + tuple(shape))
+    nb = key.ndim
+    return jnp.transpose(u, tuple(range(nb, nb + len(shape))) + tuple(range(nb)))
+
+
+def reset(params: Params, key, alpha, beta, distance) -> State:
+    """Place the robots ``distance`` cm apart on the x axis, with orientations (alpha, beta).
+
+    Each orientation is measured counter-clockwise from the line towards the
+    partner (Fig. 2b), so alpha = beta gives both robots the same perception.
+    """
+    w = params.world
+    noise = uniform_noise(key, (2,)) * (w.init_noise * w.noise_scale)
+    a = jnp.asarray(alpha, jnp.float32) + noise[0]
+    b = jnp.asarray(beta, jnp.float32) + noise[1]
+    half = jnp.asarray(distance, jnp.float32) / 2.0
+    batch = half.shape
+    left = jnp.stack([-half, jnp.zeros_like(half)])
+    pos = jnp.stack([left, -left])  # exact point symmetry: p_R = -p_L
+    head = jnp.stack([jnp.stack([jnp.cos(a), jnp.sin(a)]), -jnp.stack([jnp.cos(b), jnp.sin(b)])])
+    zero = jnp.zeros(batch, jnp.int32)
+    return State(
+        pos=pos,
+        head=head,
+        aperture=jnp.ones((2,) + batch, jnp.float32),
+        ready=jnp.zeros((2,) + batch, bool),
+        y=jnp.zeros((2, ctrnn.N_HIDDEN) + batch, jnp.float32),
+        t=zero,
+        n_collisions=zero,
+        n_contacts=zero,
+        gs_steps=zero,
+        gripper=zero - 1,
+        done=jnp.zeros(batch, bool),
+    )
+
+
+def perceive(w: WorldParams, state: State, noise):
+    """The 11 network inputs of both robots, (2, 11, *B), GS, and the relative geometry."""
+    geometry = sensors.relative(state.pos, state.head)
+    forward, left, distance, bearing = geometry
+    cam = sensors.camera(
+        distance,
+        bearing,
+        w.radius,
+        w.camera_range,
+        noise[:, 0] * (w.dist_noise * w.noise_scale),
+        noise[:, 1] * (w.angle_noise * w.noise_scale),
+    )
+    gs = sensors.optical_barrier(distance - 2.0 * w.radius, bearing, w.gs_range, w.gs_half_angle)
+    gg = state.gripper == jnp.arange(2).reshape((2,) + (1,) * state.gripper.ndim)
+    inputs = jnp.concatenate(
+        [state.aperture[:, None], gg[:, None].astype(jnp.float32), cam, gs[:, None].astype(jnp.float32)],
+        axis=1,
+    )
+    return inputs, gs, geometry
+
+
+def move(w: WorldParams, pos, head, z_left, z_right):
+    """Differential drive: wheel speeds from Z(o) in [0, 1] to [-3.2, 3.2] cm/s."""
+    v_left = (2.0 * z_left - 1.0) * w.max_speed
+    v_right = (2.0 * z_right - 1.0) * w.max_speed
+    speed = 0.5 * (v_left + v_right)
+    turn = (v_right - v_left) / w.wheel_base * w.dt
+    new_pos = pos + (speed * w.dt)[:, None] * head
+    c, s = jnp.cos(turn), jnp.sin(turn)
+    hx = c * head[:, 0] - s * head[:, 1]
+    hy = s * head[:, 0] + c * head[:, 1]
+    norm = jnp.sqrt(hx * hx + hy * hy)
+    return new_pos, jnp.stack([hx / norm, hy / norm], axis=1)
+
+
+def step(params: Params, state: State, key):
+    """Advance one 0.2 s cycle: perceive, think, act, resolve collisions and grips."""
+    w = params.world
+    noise = uniform_noise(key, (2, 4))
+    inputs, gs, before = perceive(w, state, noise)
+    y, outputs = ctrnn.step(params.net, state.y, inputs, w.dt)
+
+    motor = jnp.clip(outputs[:, :2] + noise[:, 2:4] * (w.motor_noise * w.noise_scale), 0.0, 1.0)
+    closing = outputs[:, 2] > 0.75
+    opening = outputs[:, 2] < 0.25
+    aperture = jnp.clip(
+        state.aperture - w.gripper_rate * closing.astype(jnp.float32) + w.gripper_rate * opening.astype(jnp.float32),
+        0.0,
+        1.0,
+    )
+    pos, head = move(w, state.pos, state.head, motor[:, 0], motor[:, 1])
+
+    # Collision manager on the proposed configuration.
+    forward, left, distance, bearing = sensors.relative(pos, head)
+    gap = distance - 2.0 * w.radius
+    socket = sensors.in_socket(gap, bearing, w.socket_gap, w.impact_max, w.gripper_half_width)
+    # Claws closing around a turret that entered the open gripper are the grasp itself.
+    wrapping = socket & (state.ready | (state.aperture >= 1.0))
+    claws = sensors.claws_hit(forward, left, aperture, w.radius, w.claw_length, w.claw_base_angle) & ~wrapping
+    bodies = distance[0] < 2.0 * w.radius  # both entries are the same distance
+    # A turret-turret contact is the accepted grasping manoeuvre when it is one
+    # robot's socket meeting the other's turret at |impact angle| <= 10 deg.
+    accepted = jnp.any(socket, axis=0)
+    penalised = (bodies & ~accepted) | jnp.any(claws, axis=0)
+    contact = bodies & accepted & ~jnp.any(claws, axis=0)
+    revert = bodies | jnp.any(claws, axis=0)
+    pos = jnp.where(revert, state.pos, pos)
+    head = jnp.where(revert, state.head, head)
+    aperture = jnp.where(revert & jnp.any(claws, axis=0), state.aperture, aperture)
+
+    # Grip: the partner is in the socket of a gripper that was open when it
+    # arrived, and the claws have now closed around it.
+    # After a revert the geometry is the one perceived at the start of the step.
+    distance, bearing = (jnp.where(revert, b, a) for a, b in zip((distance, bearing), before[2:]))
+    gap = distance - 2.0 * w.radius
+    socket = sensors.in_socket(gap, bearing, w.socket_gap, w.impact_max, w.gripper_half_width)
+    ready = socket & (state.ready | (state.aperture >= 1.0))
+    grips = ready & (aperture <= 0.0)
+    gripper = jnp.where(grips[0], 0, jnp.where(grips[1], 1, -1)).astype(jnp.int32)
+
+    n_collisions = state.n_collisions + penalised.astype(jnp.int32)
+    t = state.t + 1
+    done = (gripper >= 0) | (n_collisions >= w.max_collisions) | (t >= w.max_steps)
+    new_state = State(
+        pos=pos,
+        head=head,
+        aperture=aperture,
+        ready=ready,
+        y=y,
+        t=t,
+        n_collisions=n_collisions,
+        n_contacts=state.n_contacts + contact.astype(jnp.int32),
+        gs_steps=state.gs_steps + jnp.any(gs, axis=0).astype(jnp.int32),
+        gripper=gripper,
+        done=done,
+    )
+    return new_state, StepInfo(inputs=inputs, outputs=outputs, collision=penalised, contact=contact)
+
+
+def distance_between(state: State):
+    """d_rr: centre-to-centre distance, cm."""
+    rel = state.pos[1] - state.pos[0]  # (2, *B)
+    return jnp.sqrt(rel[0] * rel[0] + rel[1] * rel[1])

@@ -1,0 +1,1 @@
+# Stage 'book': rules to come.

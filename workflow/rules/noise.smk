@@ -1,0 +1,1 @@
+# Stage 'noise': rules to come.

@@ -1,0 +1,1 @@
+# Stage 'phases': rules to come.

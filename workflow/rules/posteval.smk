@@ -1,0 +1,1 @@
+# Stage 'posteval': rules to come.

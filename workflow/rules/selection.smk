@@ -1,0 +1,1 @@
+# Stage 'selection': rules to come.
