@@ -7,29 +7,13 @@ import json
 import sys
 from pathlib import Path
 
-import yaml
 from snakemake.utils import validate
+
+from sbotlab.config import resolve as resolve_config
 
 configfile: "config/config.yaml"
 
-SCALES = ("test", "quick", "paper")
-_scale = config.get("scale", "quick")
-if _scale not in SCALES:
-    raise ValueError(f"config key 'scale' must be one of {', '.join(SCALES)}; got {_scale!r}")
-
-
-def _merge(base, override):
-    out = dict(base)
-    for key, value in override.items():
-        if isinstance(value, dict) and isinstance(out.get(key), dict):
-            out[key] = _merge(out[key], value)
-        else:
-            out[key] = value
-    return out
-
-
-with open(f"config/scales/{_scale}.yaml") as _fh:
-    _resolved = _merge(yaml.safe_load(_fh), config)
+_resolved = resolve_config(config)
 config.clear()
 config.update(_resolved)
 validate(config, "workflow/schemas/config.schema.yaml")
@@ -50,6 +34,12 @@ if not Path(CONFIG_JSON).exists() or Path(CONFIG_JSON).read_text() != _config_te
     Path(CONFIG_JSON).write_text(_config_text)
 
 ALL_TARGETS = []
+# Rules take the command and the config file through params (not as file
+# inputs: a changed noise setting must not re-run evolution).
+COMMON = {"sbotlab": SBOTLAB, "config_json": CONFIG_JSON}
+
+conda_env = "../envs/sbotlab.yaml"  # relative to workflow/rules/
+
 
 include: "workflow/rules/evolution.smk"
 include: "workflow/rules/selection.smk"

@@ -60,7 +60,7 @@ def commit_atomic(tmp: Path, path: str | os.PathLike) -> None:
     os.replace(tmp, path)
 
 
-def write_dataset(ds: xr.Dataset, path, config=None, seed=None, extra_attrs=None) -> Path:
+def write_dataset(ds: xr.Dataset, path, config=None, seed=None, extra_attrs=None, before_commit=None) -> Path:
     """Write ``ds`` to ``path`` as netCDF (h5netcdf) atomically, adding provenance attributes.
 
     Nothing is ever left half-written under ``path``: the data goes to a
@@ -74,6 +74,8 @@ def write_dataset(ds: xr.Dataset, path, config=None, seed=None, extra_attrs=None
     tmp = atomic_path(path)
     try:
         ds.to_netcdf(tmp, engine=ENGINE)
+        if before_commit is not None:
+            before_commit(tmp)
         commit_atomic(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)

@@ -1,0 +1,324 @@
+"""One evolutionary run (sections 4-5), resumable, stored as an xarray dataset.
+
+``sbotlab evolve --seed N --generations G --out run.nc`` evolves a population
+with the paper's GA.  Every genotype of a generation is evaluated on the
+same 40 trials (the 10 duplets of Theta_4, 4 times each), keyed by
+(seed, generation): common random numbers, so selection compares genotypes
+on equal conditions.  A checkpoint is written atomically every K
+generations; running the same command again after a kill resumes from it,
+and the final dataset is bitwise equal to an uninterrupted run's.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from . import ga, io, orientations
+from .ctrnn import GENOTYPE_LENGTH
+
+F_MAX = 100.0
+# A genotype "reached F = 100" when its mean over the trials is 100 up to float rounding.
+F_MAX_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class EvolutionConfig:
+    seed: int
+    generations: int
+    population: int = 100
+    n_parents: int = 5
+    copies: int = 20
+    mutation_rate: float = 0.25
+    mutation_sigma: float = 1.0
+    theta_n: int = 4
+    trials_per_duplet: int = 4
+    noise_scale: float = 1.0
+    checkpoint_every: int = 100
+
+    def __post_init__(self):
+        for name in ("generations", "theta_n", "trials_per_duplet", "checkpoint_every"):
+            if int(getattr(self, name)) < 1:
+                raise ValueError(f"{name} must be a positive integer, got {getattr(self, name)}")
+        if not 0 <= int(self.seed) < 2**32:
+            raise ValueError(f"seed must be in [0, 2**32), got {self.seed}")
+        if not (np.isfinite(self.noise_scale) and self.noise_scale >= 0):
+            raise ValueError(f"noise_scale must be >= 0, got {self.noise_scale}")
+        self.ga_params()  # validates population = n_parents x copies
+
+    def ga_params(self) -> ga.GAParams:
+        return ga.GAParams(
+            population=self.population,
+            n_parents=self.n_parents,
+            copies=self.copies,
+            mutation_rate=self.mutation_rate,
+            mutation_sigma=self.mutation_sigma,
+        )
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def generation_trials(cfg: EvolutionConfig, generation: int):
+    from .evaluate import make_trials
+
+    return make_trials(cfg.seed, orientations.duplets(cfg.theta_n), cfg.trials_per_duplet, stream=(generation,))
+
+
+class History:
+    """Per-generation records, grown as the run goes."""
+
+    def __init__(self, n_genes=GENOTYPE_LENGTH):
+        self.best, self.mean, self.min, self.genotypes = [], [], [], []
+        self.n_genes = n_genes
+
+    def add(self, population, fitness):
+        i = int(ga.rank(fitness)[0])
+        self.best.append(float(fitness[i]))
+        self.mean.append(float(np.mean(fitness)))
+        self.min.append(float(np.min(fitness)))
+        self.genotypes.append(np.asarray(population[i], np.float32))
+
+    def __len__(self):
+        return len(self.best)
+
+    def arrays(self):
+        g = np.stack(self.genotypes) if self.genotypes else np.zeros((0, self.n_genes), np.float32)
+        return np.array(self.best), np.array(self.mean), np.array(self.min), g
+
+    @classmethod
+    def from_arrays(cls, best, mean, mn, genotypes):
+        h = cls(genotypes.shape[1])
+        h.best, h.mean, h.min = list(map(float, best)), list(map(float, mean)), list(map(float, mn))
+        h.genotypes = list(np.asarray(genotypes, np.float32))
+        return h
+
+
+def _history_vars(history: History) -> dict:
+    best, mean, mn, genotypes = history.arrays()
+    dims = ("generation",)
+    return {
+        "best_fitness": (dims, best, {"long_name": "best mean fitness F of the generation"}),
+        "mean_fitness": (dims, mean, {"long_name": "population mean fitness"}),
+        "min_fitness": (dims, mn, {"long_name": "worst fitness of the generation"}),
+        "best_genotype": (("generation", "gene"), genotypes, {"long_name": "best genotype of the generation"}),
+    }
+
+
+def _checkpoint_dataset(cfg, state: ga.GAState, history: History) -> xr.Dataset:
+    ds = xr.Dataset(
+        {
+            **_history_vars(history),
+            "population": (("individual", "gene"), state.population, {"long_name": "population to evaluate next"}),
+        },
+        coords={"generation": np.arange(len(history))},
+        attrs={"next_generation": int(state.generation), "evolution_config": json.dumps(cfg.as_dict(), sort_keys=True)},
+    )
+    return ds
+
+
+def load_checkpoint(cfg: EvolutionConfig, path: Path):
+    """(GAState, History) from a checkpoint, or None if there is none.  Refuses a checkpoint of another config."""
+    if not path.exists():
+        return None
+    ds = io.open_dataset(path, required=("population", "best_fitness", "best_genotype"))
+    saved = json.loads(ds.attrs["evolution_config"])
+    if saved != json.loads(json.dumps(cfg.as_dict(), sort_keys=True)):
+        differs = sorted(k for k in saved if saved[k] != cfg.as_dict().get(k))
+        raise ValueError(
+            f"checkpoint {path} was made with a different configuration ({', '.join(differs) or 'unknown keys'}); "
+            "delete it to start afresh"
+        )
+    state = ga.GAState(population=ds["population"].values.astype(np.float32), generation=int(ds.attrs["next_generation"]), seed=cfg.seed)
+    history = History.from_arrays(ds.best_fitness.values, ds.mean_fitness.values, ds.min_fitness.values, ds.best_genotype.values)
+    if len(history) != state.generation:
+        raise ValueError(f"checkpoint {path} is inconsistent: {len(history)} generations of history, next generation {state.generation}")
+    return state, history
+
+
+def _checkpoint_pause(tmp):
+    # Test hook: hold the temporary checkpoint before the rename so a test can kill the job mid-write.
+    delay = float(os.environ.get("SBOTLAB_TEST_CHECKPOINT_DELAY", "0"))
+    if delay > 0:
+        print(f"checkpoint-writing {tmp}", flush=True)
+        time.sleep(delay)
+
+
+def run_dataset(cfg: EvolutionConfig, history: History, population, fitness) -> xr.Dataset:
+    best = np.array(history.best)
+    reached = best >= F_MAX - F_MAX_TOL
+    return xr.Dataset(
+        {
+            **_history_vars(history),
+            "final_population": (("individual", "gene"), population, {"long_name": "population of the last generation"}),
+            "final_fitness": (("individual",), np.asarray(fitness, np.float64), {"long_name": "fitness of the last generation"}),
+        },
+        coords={
+            "generation": ("generation", np.arange(len(history)), {"long_name": "generation (0-based)"}),
+            "gene": ("gene", np.arange(GENOTYPE_LENGTH)),
+            "individual": ("individual", np.arange(len(population))),
+        },
+        attrs={
+            "reached_F100": int(reached.any()),
+            "first_generation_F100": int(np.argmax(reached)) if reached.any() else -1,
+            "evolution_config": json.dumps(cfg.as_dict(), sort_keys=True),
+        },
+    )
+
+
+def evolve(cfg: EvolutionConfig, out, checkpoint=None, log=None, workflow_config=None, progress=None) -> Path:
+    """Run (or resume) one evolutionary run and write its dataset to ``out``."""
+    from .evaluate import mean_fitness
+
+    out = Path(out)
+    checkpoint = Path(checkpoint) if checkpoint else out.with_name(out.name + ".checkpoint.nc")
+    log = log or (lambda line: print(line, flush=True))
+    params = cfg.ga_params()
+    loaded = load_checkpoint(cfg, checkpoint)
+    if loaded:
+        state, history = loaded
+        log(f"resuming seed {cfg.seed} from {checkpoint} at generation {state.generation}")
+    else:
+        state, history = ga.init(params, cfg.seed), History()
+    provenance_config = {"evolution": cfg.as_dict(), "workflow": workflow_config or {}}
+
+    bar = None
+    if progress is None:
+        progress = sys.stderr.isatty()
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=cfg.generations, initial=state.generation, desc=f"seed {cfg.seed}", unit="gen")
+    started, done_here = time.perf_counter(), 0
+    fitness = None
+    while state.generation < cfg.generations:
+        t0 = time.perf_counter()
+        population = ga.ask(params, state)
+        fitness = mean_fitness(population, generation_trials(cfg, state.generation), cfg.noise_scale)
+        history.add(population, fitness)
+        last_population = population
+        gen = state.generation
+        state = ga.tell(params, state, fitness)
+        done_here += 1
+        per_gen = (time.perf_counter() - started) / done_here
+        eta = per_gen * (cfg.generations - state.generation)
+        log(
+            f"generation {gen + 1}/{cfg.generations} best {history.best[-1]:.3f} mean {history.mean[-1]:.3f} "
+            f"s/gen {time.perf_counter() - t0:.3f} ETA {time.strftime('%H:%M:%S', time.gmtime(eta))}"
+        )
+        if bar is not None:
+            bar.update(1)
+        if state.generation % cfg.checkpoint_every == 0 and state.generation < cfg.generations:
+            io.write_dataset(_checkpoint_dataset(cfg, state, history), checkpoint, config=provenance_config,
+                             seed=cfg.seed, before_commit=_checkpoint_pause)
+    if bar is not None:
+        bar.close()
+    if fitness is None:  # checkpoints are only written with generations left, so this means a bad file
+        raise ValueError(f"nothing to do: checkpoint {checkpoint} is already at generation {state.generation}")
+    ds = run_dataset(cfg, history, last_population, fitness)
+    io.write_dataset(ds, out, config=provenance_config, seed=cfg.seed)
+    checkpoint.unlink(missing_ok=True)
+    log(f"wrote {out}")
+    return out
+
+
+def combine(run_paths, out, workflow_config=None) -> Path:
+    """Stack per-run datasets into one dataset with a ``run`` dimension (coordinate = seed)."""
+    runs = [io.open_dataset(p, required=("best_fitness", "mean_fitness", "best_genotype")) for p in run_paths]
+    seeds = [int(r.attrs["seed"]) for r in runs]
+    lengths = {r.sizes["generation"] for r in runs}
+    if len(lengths) != 1:
+        raise ValueError(f"runs differ in length: {sorted(lengths)} generations")
+    keep = ["best_fitness", "mean_fitness", "min_fitness", "best_genotype"]
+    ds = xr.concat([r[keep] for r in runs], dim=xr.DataArray(seeds, dims="run", name="run"))
+    best = ds.best_fitness
+    reached = best >= F_MAX - F_MAX_TOL
+    ds["reached_F100"] = reached.any("generation").assign_attrs(long_name="some generation's best reached F = 100")
+    first = reached.argmax("generation").where(reached.any("generation"), -1).astype(np.int32)
+    ds["first_generation_F100"] = first.assign_attrs(long_name="first generation whose best reached F = 100 (-1: never)")
+    ds["max_fitness"] = best.max("generation").assign_attrs(long_name="highest best fitness of the run")
+    ds["run"].attrs["long_name"] = "evolutionary run (its seed)"
+    ds.attrs = {}
+    return io.write_dataset(ds, out, config=workflow_config or {}, extra_attrs={"runs": json.dumps(seeds)})
+
+
+# ---------------------------------------------------------------- CLI
+
+
+def register(sub):
+    p = sub.add_parser("evolve", help="run (or resume) one evolutionary run")
+    defaults = EvolutionConfig(seed=1, generations=10_000)
+    p.add_argument("--seed", type=int, required=True)
+    p.add_argument("--generations", type=int, default=defaults.generations)
+    p.add_argument("--out", required=True, help="output netCDF file")
+    p.add_argument("--checkpoint", default=None, help="checkpoint file (default: OUT.checkpoint.nc)")
+    for field in ("population", "n_parents", "copies", "theta_n", "trials_per_duplet", "checkpoint_every"):
+        p.add_argument("--" + field.replace("_", "-"), type=int, default=getattr(defaults, field))
+    for field in ("mutation_rate", "mutation_sigma", "noise_scale"):
+        p.add_argument("--" + field.replace("_", "-"), type=float, default=getattr(defaults, field))
+    p.add_argument("--workflow-config", default=None, help="resolved workflow config, embedded for provenance")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar (log lines only)")
+    p.set_defaults(func=_run_cli)
+
+    c = sub.add_parser("evolution-combine", help="stack per-run datasets into one")
+    c.add_argument("runs", nargs="+")
+    c.add_argument("--out", required=True)
+    c.add_argument("--workflow-config", default=None)
+    c.set_defaults(func=_combine_cli)
+
+    f = sub.add_parser("evolution-figures", help="fitness curves and the run table")
+    f.add_argument("evolution", help="evolution.nc")
+    f.add_argument("--curves", required=True, help="PNG path (a PDF is written beside it)")
+    f.add_argument("--table", required=True, help="PNG path for the run table figure")
+    f.add_argument("--csv", default=None, help="also write the run table as CSV")
+    f.set_defaults(func=_figures_cli)
+
+
+def _run_cli(args):
+    from .cli import load_workflow_config, writable_output
+
+    parser = args._parser
+    if args.generations < 1:
+        parser.error(f"--generations must be a positive integer, got {args.generations}")
+    out = writable_output(parser, args.out)
+    if args.checkpoint:
+        writable_output(parser, args.checkpoint)
+    try:
+        cfg = EvolutionConfig(
+            seed=args.seed, generations=args.generations, population=args.population, n_parents=args.n_parents,
+            copies=args.copies, mutation_rate=args.mutation_rate, mutation_sigma=args.mutation_sigma,
+            theta_n=args.theta_n, trials_per_duplet=args.trials_per_duplet, noise_scale=args.noise_scale,
+            checkpoint_every=args.checkpoint_every,
+        )
+    except ValueError as exc:
+        parser.error(str(exc))
+    evolve(cfg, out, args.checkpoint, workflow_config=load_workflow_config(args.workflow_config),
+           progress=False if args.no_progress else None)
+    return 0
+
+
+def _combine_cli(args):
+    from .cli import load_workflow_config, writable_output
+
+    combine(args.runs, writable_output(args._parser, args.out), load_workflow_config(args.workflow_config))
+    return 0
+
+
+def _figures_cli(args):
+    from .plots import evolution as plots
+    from .plots.common import save_figure
+
+    ds = io.open_dataset(args.evolution, required=("best_fitness", "mean_fitness"))
+    cfg = io.dataset_config(ds)
+    save_figure(plots.plot_evolution_curves(ds, cfg), args.curves)
+    save_figure(plots.plot_run_table(ds, cfg), args.table)
+    if args.csv:
+        io.write_bytes_atomic(plots.run_table(ds).to_csv(index=False).encode(), args.csv)
+    return 0

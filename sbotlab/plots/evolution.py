@@ -1,0 +1,70 @@
+"""Evolution figures: fitness curves of every run, and the run table (section 6)."""
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+import xarray as xr
+
+from .. import paper
+from .common import PALETTE, scale_caption
+
+
+def run_table(evo: xr.Dataset) -> pd.DataFrame:
+    """One row per run: best fitness, whether F = 100 was reached, and the first generation that reached it."""
+    first = evo.first_generation_F100.values
+    return pd.DataFrame(
+        {
+            "run (seed)": evo.run.values.astype(int),
+            "best fitness": np.round(evo.max_fitness.values, 2),
+            "reached F = 100": evo.reached_F100.values.astype(bool),
+            "first generation with F = 100": [int(g) if g >= 0 else None for g in first],
+            "final mean fitness": np.round(evo.mean_fitness.isel(generation=-1).values, 2),
+        }
+    )
+
+
+def plot_evolution_curves(evo: xr.Dataset, config=None):
+    """Best (solid) and population-mean (thin) fitness per generation, one colour per run."""
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    gens = evo.generation.values
+    for i, run in enumerate(evo.run.values):
+        colour = PALETTE[i % len(PALETTE)]
+        ax.plot(gens, evo.best_fitness.sel(run=run), color=colour, lw=1.4, label=f"run {int(run)} best")
+        ax.plot(gens, evo.mean_fitness.sel(run=run), color=colour, lw=0.7, alpha=0.6)
+    ax.axhline(100.0, color="0.3", ls="--", lw=1.0)
+    ax.text(gens[-1], 100.0, " F = 100", va="center", ha="left", fontsize=8, color="0.3")
+    ax.set_yscale("symlog", linthresh=1.0)
+    ax.set_xlabel("generation")
+    ax.set_ylabel("fitness F (mean over 40 trials)")
+    n_reached = int(evo.reached_F100.sum())
+    ax.set_title(
+        f"Evolution: {n_reached} of {evo.sizes['run']} runs reached F = 100 "
+        f"(paper: {paper.value(paper.EVOLUTION, 'runs_reaching_F100')} of {paper.value(paper.EVOLUTION, 'runs')})",
+        fontsize=10,
+    )
+    if evo.sizes["run"] <= 10:
+        ax.legend(fontsize=7, ncol=2, loc="lower right")
+    cap = scale_caption(config or {})
+    if cap:
+        fig.text(0.01, -0.02, cap + "; thin lines: population mean", fontsize=7, color="0.35")
+    fig.tight_layout()
+    return fig
+
+
+def plot_run_table(evo: xr.Dataset, config=None):
+    """The run table as a figure."""
+    table = run_table(evo).astype(str).replace({"None": "-"})
+    fig, ax = plt.subplots(figsize=(8, 0.4 + 0.3 * (len(table) + 1)))
+    ax.axis("off")
+    t = ax.table(cellText=table.values, colLabels=table.columns, loc="center", cellLoc="center")
+    t.auto_set_font_size(False)
+    t.set_fontsize(8)
+    t.scale(1, 1.2)
+    cap = scale_caption(config or {})
+    ax.set_title(
+        f"Runs reaching F = 100: {int(evo.reached_F100.sum())} of {evo.sizes['run']} "
+        f"(paper: 4 of 20 within 10,000 generations)" + (f"\n{cap}" if cap else ""),
+        fontsize=9,
+    )
+    return fig

@@ -1,0 +1,82 @@
+# Stage 1: the GA (sections 4-5).  One job per run; each resumes from its
+# checkpoint if a previous job was killed.
+EVO = config["evolution"]
+RUN_SEEDS = list(range(1, EVO["runs"] + 1))
+
+
+rule evolve:
+    output:
+        f"{DATA}/runs/run{{seed}}.nc",
+    log:
+        f"{LOGS}/evolve/run{{seed}}.log",
+    benchmark:
+        f"{BENCH}/evolve/run{{seed}}.tsv"
+    params:
+        **COMMON,
+        knobs=" ".join(
+            f"--{k.replace('_', '-')} {EVO[k]}"
+            for k in ("generations", "population", "n_parents", "copies", "mutation_rate",
+                      "mutation_sigma", "theta_n", "trials_per_duplet", "noise_scale", "checkpoint_every")
+        ),
+        checkpoint=f"{DATA}/checkpoints/run{{seed}}.nc",
+    wildcard_constraints:
+        seed=r"\d+",
+    threads: 1
+    conda:
+        conda_env
+    resources:
+        runtime=lambda wc: max(10, int(EVO["generations"] * 0.6 / 60 * 2)),
+        mem_mb=2000,
+    shell:
+        "{params.sbotlab} evolve --seed {wildcards.seed} --out {output} --checkpoint {params.checkpoint} "
+        "{params.knobs} --no-progress --workflow-config {params.config_json} > {log} 2>&1"
+
+
+rule evolution_combined:
+    input:
+        expand(f"{DATA}/runs/run{{seed}}.nc", seed=RUN_SEEDS),
+    output:
+        f"{DATA}/evolution.nc",
+    log:
+        f"{LOGS}/evolution_combined.log",
+    benchmark:
+        f"{BENCH}/evolution_combined.tsv"
+    params:
+        **COMMON,
+    threads: 1
+    conda:
+        conda_env
+    resources:
+        runtime=10,
+        mem_mb=2000,
+    shell:
+        "{params.sbotlab} evolution-combine {input} --out {output} --workflow-config {params.config_json} > {log} 2>&1"
+
+
+rule evolution_figures:
+    input:
+        f"{DATA}/evolution.nc",
+    output:
+        curves=f"{FIGURES}/evolution_curves.png",
+        curves_pdf=f"{FIGURES}/evolution_curves.pdf",
+        table=f"{FIGURES}/run_table.png",
+        table_pdf=f"{FIGURES}/run_table.pdf",
+        csv=f"{DATA}/run_table.csv",
+    log:
+        f"{LOGS}/evolution_figures.log",
+    benchmark:
+        f"{BENCH}/evolution_figures.tsv"
+    params:
+        **COMMON,
+    threads: 1
+    conda:
+        conda_env
+    resources:
+        runtime=10,
+        mem_mb=2000,
+    shell:
+        "{params.sbotlab} evolution-figures {input} --curves {output.curves} --table {output.table} "
+        "--csv {output.csv} > {log} 2>&1"
+
+
+ALL_TARGETS += rules.evolution_figures.output
