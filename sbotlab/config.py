@@ -19,8 +19,24 @@ def merge(base: dict, override: dict) -> dict:
     return out
 
 
+def _typed(value):
+    """Snakemake's ``--config key={a: 1}`` leaves nested leaves as strings: read them as YAML scalars."""
+    if isinstance(value, dict):
+        return {k: _typed(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_typed(v) for v in value]
+    if isinstance(value, str):
+        try:
+            parsed = yaml.safe_load(value)
+        except yaml.YAMLError:
+            return value
+        return parsed if isinstance(parsed, (int, float, bool, list)) else value
+    return value
+
+
 def resolve(user_config: dict, scales_dir="config/scales") -> dict:
     """The scale's defaults overlaid with ``user_config``; ValueError naming a bad ``scale``."""
+    user_config = _typed(dict(user_config))
     scale = user_config.get("scale", "quick")
     if scale not in SCALES:
         raise ValueError(f"config key 'scale' must be one of {', '.join(SCALES)}; got {scale!r}")

@@ -1,0 +1,184 @@
+"""Evolution runs: dataset content, resume after SIGKILL (bitwise), CLI errors."""
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from sbotlab import evolve, io
+
+SMALL = dict(population=10, n_parents=2, copies=5, theta_n=2, trials_per_duplet=1, checkpoint_every=2)
+CLI_SMALL = [f"--{k.replace('_', '-')}={v}" for k, v in SMALL.items()]
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _cli(*args, env=None, **kw):
+    e = dict(os.environ)
+    e.update(env or {})
+    return subprocess.Popen([sys.executable, "-m", "sbotlab", *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, env=e, **kw)
+
+
+def _vars_equal(a: Path, b: Path):
+    da, db = io.open_dataset(a), io.open_dataset(b)
+    assert set(da.data_vars) == set(db.data_vars)
+    for name in da.data_vars:
+        np.testing.assert_array_equal(da[name].values, db[name].values, err_msg=name)
+
+
+@pytest.fixture(scope="module")
+def reference_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ref") / "run.nc"
+    evolve.evolve(evolve.EvolutionConfig(seed=3, generations=8, **SMALL), out, log=lambda s: None)
+    return out
+
+
+def test_run_dataset_contents(reference_run):
+    ds = io.open_dataset(reference_run)
+    assert ds.sizes == {"generation": 8, "gene": 263, "individual": 10}
+    for name in ("best_fitness", "mean_fitness", "min_fitness"):
+        assert ds[name].dims == ("generation",)
+        assert "long_name" in ds[name].attrs
+    assert np.all(ds.min_fitness <= ds.mean_fitness) and np.all(ds.mean_fitness <= ds.best_fitness)
+    assert ds.best_genotype.dims == ("generation", "gene")
+    assert ds.final_population.dims == ("individual", "gene")
+    # the stored best genotype of the last generation is in the final population with the best fitness
+    i = int(np.argmax(ds.final_fitness.values))
+    np.testing.assert_array_equal(ds.final_population.values[i], ds.best_genotype.values[-1])
+    assert ds.final_fitness.max() == ds.best_fitness.values[-1]
+    for key in ("sbotlab_version", "git_commit", "config", "seed", "created"):
+        assert key in ds.attrs
+    assert ds.attrs["seed"] == 3
+    # no checkpoint left behind once the run is complete
+    assert not (reference_run.parent / (reference_run.name + ".checkpoint.nc")).exists()
+
+
+def test_best_genotype_fitness_reproduces(reference_run):
+    """Re-evaluating a stored best genotype on its generation's trials gives the stored fitness."""
+    from sbotlab.evaluate import mean_fitness
+
+    ds = io.open_dataset(reference_run)
+    cfg = evolve.EvolutionConfig(seed=3, generations=8, **SMALL)
+    g = 5
+    f = mean_fitness(ds.best_genotype.values[g], evolve.generation_trials(cfg, g))
+    assert f[0] == ds.best_fitness.values[g]
+
+
+def test_same_seed_same_dataset(reference_run, tmp_path):
+    out = tmp_path / "again.nc"
+    evolve.evolve(evolve.EvolutionConfig(seed=3, generations=8, **SMALL), out, log=lambda s: None)
+    _vars_equal(reference_run, out)
+
+
+def _kill_when(proc, marker, timeout=120, occurrence=1):
+    """SIGKILL ``proc`` as soon as its output shows ``marker`` for the given time."""
+    deadline = time.time() + timeout
+    seen = []
+    for line in proc.stdout:
+        seen.append(line)
+        if marker in line:
+            occurrence -= 1
+        if marker in line and occurrence == 0:
+            proc.send_signal(signal.SIGKILL)
+            proc.wait()
+            return "".join(seen)
+        if time.time() > deadline:
+            break
+    proc.kill()
+    raise AssertionError(f"never saw {marker!r}:\n{''.join(seen)}")
+
+
+@pytest.mark.parametrize("when", ["after_checkpoint", "during_checkpoint_write"])
+def test_resume_after_sigkill_is_bitwise_identical(reference_run, tmp_path, when):
+    out = tmp_path / "run.nc"
+    ckpt = tmp_path / "ckpt.nc"
+    args = ["evolve", "--seed=3", "--generations=8", f"--out={out}", f"--checkpoint={ckpt}", "--no-progress", *CLI_SMALL]
+    if when == "during_checkpoint_write":
+        # Each checkpoint is held before its rename; the job is killed while the
+        # second one (after generation 4) is being written.
+        proc = _cli(*args, env={"SBOTLAB_TEST_CHECKPOINT_DELAY": "1"})
+        first = _kill_when(proc, "checkpoint-writing", occurrence=2)
+        # the previous checkpoint is intact under the final name; the new one only as a temporary file
+        assert io.open_dataset(ckpt).attrs["next_generation"] == 2
+        assert list(tmp_path.glob(".ckpt.nc.*.tmp")), "the half-written checkpoint should be a temporary file"
+    else:
+        proc = _cli(*args)
+        first = _kill_when(proc, "generation 5/8")
+        assert ckpt.exists()
+        assert io.open_dataset(ckpt).attrs["next_generation"] == 4
+    assert not out.exists()
+    assert "wrote" not in first
+    resumed = _cli(*args)
+    log = resumed.communicate(timeout=300)[0]
+    assert resumed.returncode == 0, log
+    if when == "after_checkpoint":
+        assert "resuming seed 3" in log and "at generation 4" in log
+    _vars_equal(reference_run, out)
+    assert not ckpt.exists()
+
+
+def test_checkpoint_of_other_config_is_refused(tmp_path):
+    out = tmp_path / "run.nc"
+    ckpt = tmp_path / "ckpt.nc"
+    cfg = evolve.EvolutionConfig(seed=3, generations=8, **SMALL)
+    state, history = evolve.ga.init(cfg.ga_params(), 3), evolve.History()
+    io.write_dataset(evolve._checkpoint_dataset(cfg, state, history), ckpt)
+    other = evolve.EvolutionConfig(seed=3, generations=8, **{**SMALL, "mutation_sigma": 2.0})
+    with pytest.raises(ValueError, match="mutation_sigma"):
+        evolve.evolve(other, out, ckpt, log=lambda s: None)
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--generations=-3"], "--generations must be a positive integer"),
+        (["--generations=0"], "--generations must be a positive integer"),
+        (["--mutation-rate=2"], "mutation_rate"),
+        (["--population=99"], "population"),
+        (["--noise-scale=-1"], "noise_scale"),
+    ],
+)
+def test_cli_bad_values_exit_2(tmp_path, args, message):
+    proc = _cli("evolve", "--seed=1", f"--out={tmp_path / 'x.nc'}", *args)
+    out = proc.communicate(timeout=120)[0]
+    assert proc.returncode == 2, out
+    assert message in out
+
+
+def test_cli_unwritable_output_exits_2(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    proc = _cli("evolve", "--seed=1", "--generations=2", f"--out={blocker / 'sub' / 'run.nc'}")
+    out = proc.communicate(timeout=120)[0]
+    assert proc.returncode == 2, out
+    assert "cannot create output folder" in out and str(blocker) in out
+    if os.geteuid() != 0:  # root can write anywhere
+        ro = tmp_path / "ro"
+        ro.mkdir()
+        ro.chmod(0o500)
+        proc = _cli("evolve", "--seed=1", "--generations=2", f"--out={ro / 'run.nc'}")
+        assert proc.communicate(timeout=120)[0] and proc.returncode == 2
+
+
+def test_combine_flags_runs_reaching_F100(tmp_path):
+    paths = []
+    for seed, best in [(1, [5.0, 100.0, 99.0]), (2, [1.0, 2.0, 3.0])]:
+        h = evolve.History.from_arrays(best, np.zeros(3), np.zeros(3), np.zeros((3, 263), np.float32))
+        cfg = evolve.EvolutionConfig(seed=seed, generations=3, **SMALL)
+        ds = evolve.run_dataset(cfg, h, np.zeros((10, 263), np.float32), np.zeros(10))
+        paths.append(io.write_dataset(ds, tmp_path / f"run{seed}.nc", seed=seed))
+    evo = io.open_dataset(evolve.combine(paths, tmp_path / "evolution.nc"))
+    assert list(evo.run.values) == [1, 2]
+    assert list(evo.reached_F100.values) == [True, False]
+    assert list(evo.first_generation_F100.values) == [1, -1]
+    assert list(evo.max_fitness.values) == [100.0, 3.0]
+
+
+def test_combine_names_a_missing_run(tmp_path):
+    with pytest.raises(io.DatasetError, match="run9.nc"):
+        evolve.combine([tmp_path / "run9.nc"], tmp_path / "evolution.nc")

@@ -1,0 +1,115 @@
+"""The Snakemake workflow: config validation, the evolution stage end to end, determinism, resume."""
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import copy_worktree, snakemake
+from sbotlab import io
+
+
+@pytest.fixture(scope="module")
+def clone(tmp_path_factory) -> Path:
+    return copy_worktree(tmp_path_factory.mktemp("wf") / "sbotlab")
+
+
+@pytest.mark.parametrize(
+    "override, names",
+    [
+        (["scale=bogus"], ["scale", "bogus"]),
+        (["scale=test", "bogus_key=1"], ["bogus_key"]),
+        (["scale=test", "evolution={generations: -5}"], ["generations", "-5"]),
+        ("noise: {levels: [0.0, -0.1], trials: 10, seed: 1}", ["levels", "-0.1"]),
+        ("evolution: {mutation_rate: 1.5}", ["mutation_rate", "1.5"]),
+        (["scale=test", "posteval={theta_n: 8, trials_per_duplet: 0, seed: 1}"], ["trials_per_duplet"]),
+    ],
+)
+def test_invalid_config_stops_before_any_job(clone, tmp_path, override, names):
+    if isinstance(override, str):  # a YAML config file given with --configfile (lists need one)
+        extra = tmp_path / "override.yaml"
+        extra.write_text("scale: test\n" + override + "\n")
+        args = ["--configfile", "config/config.yaml", str(extra)]
+    else:
+        args = ["--config", *override]
+    proc = snakemake(clone, "-n", "--cores", "1", *args, check=False, timeout=120)
+    text = proc.stdout + proc.stderr
+    assert proc.returncode != 0, text[-2000:]
+    for name in names:
+        assert name in text, f"{name!r} not named in:\n{text[-3000:]}"
+    assert "jobs" not in proc.stdout.lower() or "Job stats" not in proc.stdout
+
+
+def test_lint_is_clean(clone):
+    proc = snakemake(clone, "--lint", check=False, timeout=120)
+    assert "Lints for" not in proc.stdout + proc.stderr, (proc.stdout + proc.stderr)[-4000:]
+
+
+def test_scales_write_to_their_own_folders(clone):
+    for scale in ("test", "quick", "paper"):
+        proc = snakemake(clone, "-n", "--cores", "1", "--config", f"scale={scale}", timeout=120)
+        assert f"data/{scale}/runs/run1.nc" in proc.stdout
+        other = {"test", "quick", "paper"} - {scale}
+        assert not any(f"data/{o}/" in proc.stdout for o in other)
+    paper = snakemake(clone, "-n", "--cores", "1", "--config", "scale=paper", timeout=120).stdout
+    assert "data/paper/runs/run20.nc" in paper and "run21.nc" not in paper
+
+
+def test_evolution_stage_outputs(e2e_root):
+    evo = io.open_dataset(e2e_root / "data/test/evolution.nc")
+    assert evo.sizes["run"] == 2 and evo.sizes["generation"] == 6 and evo.sizes["gene"] == 263
+    for name in ("best_fitness", "mean_fitness", "min_fitness", "best_genotype", "reached_F100",
+                 "first_generation_F100", "max_fitness"):
+        assert name in evo
+    cfg = io.dataset_config(evo)
+    assert cfg["scale"] == "test" and cfg["evolution"]["generations"] == 6
+    for fig in ("evolution_curves", "run_table"):
+        for ext in ("png", "pdf"):
+            assert (e2e_root / f"figures/test/{fig}.{ext}").stat().st_size > 1000
+    log = (e2e_root / "logs/test/evolve/run1.log").read_text()
+    lines = [ln for ln in log.splitlines() if ln.startswith("generation ")]
+    assert len(lines) == 6 and all(("best" in ln and "mean" in ln and "s/gen" in ln and "ETA" in ln) for ln in lines)
+    bench = (e2e_root / "benchmarks/test/evolve/run1.tsv").read_text().splitlines()
+    assert bench[0].startswith("s\t") and len(bench) == 2
+    assert not list((e2e_root / "data").rglob("*.tmp"))
+
+
+def test_same_result_whatever_cores(e2e_root, clone):
+    """Run 1 evolved alone with --cores 1 equals run 1 from the --cores 2 DAG."""
+    snakemake(clone, "--cores", "1", "--config", "scale=test", "data/test/runs/run1.nc", timeout=600)
+    a = io.open_dataset(e2e_root / "data/test/runs/run1.nc")
+    b = io.open_dataset(clone / "data/test/runs/run1.nc")
+    for name in a.data_vars:
+        np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
+
+
+def test_snakemake_resumes_a_killed_evolution_job(e2e_root, tmp_path):
+    root = copy_worktree(tmp_path / "sbotlab")
+    target = "data/test/runs/run2.nc"
+    cmd = ["--cores", "1", "--config", "scale=test", "evolution={checkpoint_every: 1}", target]
+    import os
+    import sys
+
+    proc = subprocess.Popen([sys.executable, "-m", "snakemake", *cmd], cwd=root,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    ckpt = root / "data/test/checkpoints/run2.nc"
+    deadline = time.time() + 300
+    while not ckpt.exists() and time.time() < deadline:
+        time.sleep(0.2)
+    assert ckpt.exists(), "no checkpoint appeared"
+    # Kill the evolution job itself (the child of snakemake), as a cluster would.
+    children = subprocess.run(["pgrep", "-f", "sbotlab evolve --seed 2"], capture_output=True, text=True).stdout.split()
+    for pid in children:
+        os.kill(int(pid), signal.SIGKILL)
+    proc.wait(timeout=120)
+    assert not (root / target).exists()
+    snakemake(root, *cmd, timeout=600)
+    log = (root / "logs/test/evolve/run2.log").read_text()
+    assert "resuming seed 2" in log
+    # checkpoint_every differs from the e2e run's config only in how often it saves
+    a = io.open_dataset(e2e_root / "data/test/runs/run2.nc")
+    b = io.open_dataset(root / target)
+    for name in a.data_vars:
+        np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
