@@ -53,10 +53,17 @@ def atomic_path(path: str | os.PathLike):
     return Path(tmp)
 
 
+def _default_mode() -> int:
+    umask = os.umask(0)
+    os.umask(umask)
+    return 0o666 & ~umask
+
+
 def commit_atomic(tmp: Path, path: str | os.PathLike) -> None:
-    """fsync ``tmp`` and rename it onto ``path`` (atomic on POSIX)."""
+    """fsync ``tmp``, give it normal permissions (mkstemp makes it owner-only), rename it onto ``path``."""
     with open(tmp, "rb") as fh:
         os.fsync(fh.fileno())
+    os.chmod(tmp, _default_mode())
     os.replace(tmp, path)
 
 

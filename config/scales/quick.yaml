@@ -1,7 +1,7 @@
 # Default scale: the whole DAG in under 30 min on 2 cores.
 evolution:
   runs: 4
-  generations: 600
+  generations: 1000
   population: 100
   n_parents: 5
   copies: 20
@@ -12,7 +12,7 @@ evolution:
   noise_scale: 1.0
   checkpoint_every: 50
 selection:
-  first_generation: 300
+  first_generation: 500
   stride: 10
   theta_n: 8
   trials_per_duplet: 20
