@@ -21,6 +21,7 @@ selection:
 posteval:
   theta_n: 8
   trials_per_duplet: 1000
+  max_collisions: 1     # binary criterion: the first penalised collision fails the trial
   seed: 2002
 noise:
   levels: [0.0, 0.001, 0.003, 0.01, 0.03, 0.05, 0.1, 0.15, 0.2, 0.3, 0.5, 1.0, 1.5]
@@ -30,4 +31,5 @@ phases:
   trials: 1000
   seed: 4004
 snapshots:
+  trials_per_duplet: 4
   seed: 5005

@@ -1,1 +1,55 @@
-# Stage 'noise': rules to come.
+# Stage 'noise': the noise sweep of Fig. 5 on the selected controller
+# (section 6.2): mean fitness against a factor on all noise terms, for
+# asymmetric, symmetric and symmetric + 1 degree starts.
+NOISE = config["noise"]
+
+
+rule noise_sweep:
+    input:
+        selection=f"{DATA}/selection.nc",
+    output:
+        f"{DATA}/noise_sweep.nc",
+    log:
+        f"{LOGS}/noise_sweep.log",
+    benchmark:
+        f"{BENCH}/noise_sweep.tsv"
+    params:
+        **COMMON,
+        levels=" ".join(str(v) for v in NOISE["levels"]),
+        trials=NOISE["trials"],
+        seed=NOISE["seed"],
+    threads: 1
+    conda:
+        conda_env
+    resources:
+        # 39,000 trials at the quick scale: well under a minute on one core; a wide margin
+        runtime=lambda wc: max(10, int(len(NOISE["levels"]) * 3 * NOISE["trials"] / 2000)),
+        mem_mb=3000,
+    shell:
+        "{params.sbotlab} noise-sweep --selection {input.selection} --out {output} --levels {params.levels} "
+        "--trials {params.trials} --seed {params.seed} --workflow-config {params.config_json} > {log} 2>&1"
+
+
+rule noise_figure:
+    input:
+        f"{DATA}/noise_sweep.nc",
+    output:
+        png=f"{FIGURES}/noise_sweep.png",
+        pdf=f"{FIGURES}/noise_sweep.pdf",
+    log:
+        f"{LOGS}/noise_figure.log",
+    benchmark:
+        f"{BENCH}/noise_figure.tsv"
+    params:
+        **COMMON,
+    threads: 1
+    conda:
+        conda_env
+    resources:
+        runtime=5,
+        mem_mb=1500,
+    shell:
+        "{params.sbotlab} noise-figure {input} --out {output.png} > {log} 2>&1"
+
+
+ALL_TARGETS += rules.noise_figure.output

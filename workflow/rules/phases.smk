@@ -1,1 +1,81 @@
-# Stage 'phases': rules to come.
+# Stage 'phases': full traces of the selected controller, behavioural phases
+# (sections 6.1-6.2), heading oscillation, activations by role and phase,
+# and symmetry breaking of the hidden states.
+PHASES_CFG = config["phases"]
+
+
+rule traces:
+    input:
+        selection=f"{DATA}/selection.nc",
+    output:
+        f"{DATA}/traces.nc",
+    log:
+        f"{LOGS}/traces.log",
+    benchmark:
+        f"{BENCH}/traces.tsv"
+    params:
+        **COMMON,
+        trials=PHASES_CFG["trials"],
+        seed=PHASES_CFG["seed"],
+    threads: 1
+    conda:
+        conda_env
+    resources:
+        runtime=lambda wc: max(10, int(PHASES_CFG["trials"] / 50)),
+        mem_mb=lambda wc: max(2000, int(PHASES_CFG["trials"] * 1.5)),
+    shell:
+        "{params.sbotlab} traces --selection {input.selection} --out {output} --trials {params.trials} "
+        "--seed {params.seed} --workflow-config {params.config_json} > {log} 2>&1"
+
+
+rule phases:
+    input:
+        f"{DATA}/traces.nc",
+    output:
+        f"{DATA}/phases.nc",
+    log:
+        f"{LOGS}/phases.log",
+    benchmark:
+        f"{BENCH}/phases.tsv"
+    params:
+        **COMMON,
+    threads: 1
+    conda:
+        conda_env
+    resources:
+        runtime=lambda wc: max(10, int(PHASES_CFG["trials"] / 50)),
+        mem_mb=lambda wc: max(2000, int(PHASES_CFG["trials"] * 1.5)),
+    shell:
+        "{params.sbotlab} phases {input} --out {output} --workflow-config {params.config_json} > {log} 2>&1"
+
+
+rule phases_figures:
+    input:
+        f"{DATA}/phases.nc",
+    output:
+        durations=f"{FIGURES}/phases_durations.png",
+        durations_pdf=f"{FIGURES}/phases_durations.pdf",
+        activation=f"{FIGURES}/phases_activation.png",
+        activation_pdf=f"{FIGURES}/phases_activation.pdf",
+        example=f"{FIGURES}/phases_example.png",
+        example_pdf=f"{FIGURES}/phases_example.pdf",
+        symmetry=f"{FIGURES}/phases_symmetry.png",
+        symmetry_pdf=f"{FIGURES}/phases_symmetry.pdf",
+    log:
+        f"{LOGS}/phases_figures.log",
+    benchmark:
+        f"{BENCH}/phases_figures.tsv"
+    params:
+        **COMMON,
+    threads: 1
+    conda:
+        conda_env
+    resources:
+        runtime=5,
+        mem_mb=1500,
+    shell:
+        "{params.sbotlab} phases-figures {input} --durations {output.durations} --activation {output.activation} "
+        "--example {output.example} --symmetry {output.symmetry} > {log} 2>&1"
+
+
+ALL_TARGETS += rules.phases_figures.output

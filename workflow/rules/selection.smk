@@ -1,1 +1,87 @@
-# Stage 'selection': rules to come.
+# Stage 'selection' (section 6): the best genotype of every `stride`-th
+# generation from `first_generation` on, of the runs that reached F = 100
+# (fallback: the run(s) with the highest best fitness), each evaluated on
+# Theta_8 x trials_per_duplet; the best mean fitness is the chosen controller.
+# The pool is split into `chunks` parallel jobs, merged by select_merge.
+SEL = config["selection"]
+from sbotlab.analyses.selection import chunk_runtime_minutes
+
+SELECTION_CHUNKS = [f"{DATA}/selection/chunk{k}.nc" for k in range(SEL["chunks"])]
+
+
+rule select_chunk:
+    input:
+        evolution=f"{DATA}/evolution.nc",
+    output:
+        f"{DATA}/selection/chunk{{k}}.nc",
+    log:
+        f"{LOGS}/selection/chunk{{k}}.log",
+    benchmark:
+        f"{BENCH}/selection/chunk{{k}}.tsv"
+    params:
+        **COMMON,
+        chunks=SEL["chunks"],
+        knobs=" ".join(
+            f"--{k.replace('_', '-')} {SEL[k]}"
+            for k in ("first_generation", "stride", "theta_n", "trials_per_duplet", "seed")
+        ),
+    wildcard_constraints:
+        k=r"\d+",
+    threads: 1
+    conda:
+        conda_env
+    resources:
+        runtime=lambda wc: chunk_runtime_minutes(config),
+        mem_mb=2000,
+    shell:
+        "{params.sbotlab} select-chunk --evolution {input.evolution} --out {output} --chunk {wildcards.k} "
+        "--chunks {params.chunks} {params.knobs} --workflow-config {params.config_json} > {log} 2>&1"
+
+
+rule select_merge:
+    input:
+        evolution=f"{DATA}/evolution.nc",
+        chunks=SELECTION_CHUNKS,
+    output:
+        f"{DATA}/selection.nc",
+    log:
+        f"{LOGS}/selection/merge.log",
+    benchmark:
+        f"{BENCH}/selection/merge.tsv"
+    params:
+        **COMMON,
+    threads: 1
+    conda:
+        conda_env
+    resources:
+        runtime=10,
+        mem_mb=2000,
+    shell:
+        "{params.sbotlab} select-merge --evolution {input.evolution} --out {output} "
+        "--workflow-config {params.config_json} {input.chunks} > {log} 2>&1"
+
+
+rule selection_figure:
+    input:
+        f"{DATA}/selection.nc",
+    output:
+        png=f"{FIGURES}/selection_pool.png",
+        pdf=f"{FIGURES}/selection_pool.pdf",
+    log:
+        f"{LOGS}/selection/figure.log",
+    benchmark:
+        f"{BENCH}/selection/figure.tsv"
+    params:
+        **COMMON,
+    threads: 1
+    conda:
+        conda_env
+    resources:
+        runtime=5,
+        mem_mb=1500,
+    shell:
+        "{params.sbotlab} figure selection {input} --out {output.png} "
+        "--workflow-config {params.config_json} > {log} 2>&1"
+
+
+ALL_TARGETS += [f"{DATA}/selection.nc", *rules.selection_figure.output]

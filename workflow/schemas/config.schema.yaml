@@ -42,10 +42,13 @@ properties:
   posteval:
     type: object
     additionalProperties: false
-    required: [theta_n, trials_per_duplet, seed]
+    required: [theta_n, trials_per_duplet, max_collisions, seed]
     properties:
       theta_n: {$ref: "#/$defs/theta_n"}
       trials_per_duplet: {$ref: "#/$defs/count"}
+      max_collisions:
+        $ref: "#/$defs/count"
+        description: "a post-evaluation trial ends (failed) at this many penalised collisions; 1 = the paper's binary criterion"
       seed: {$ref: "#/$defs/seed"}
   noise:
     type: object
@@ -68,6 +71,7 @@ properties:
   snapshots:
     type: object
     additionalProperties: false
-    required: [seed]
+    required: [trials_per_duplet, seed]
     properties:
+      trials_per_duplet: {$ref: "#/$defs/count", description: "recorded trials per Theta_8 duplet to pick Fig. 3's trials from"}
       seed: {$ref: "#/$defs/seed"}

@@ -1,0 +1,351 @@
+"""Noise sweep (section 6.2, Fig. 5): what breaks the symmetry between two identical s-bots.
+
+All noise terms of the world (camera distance and angle, motors, initial
+orientations) are multiplied by one factor, swept over ``noise.levels``.  At
+each level the chosen controller runs ``noise.trials`` trials under three
+conditions drawn from Theta_8:
+
+asymmetric
+    alpha != beta, the 28 asymmetric duplets;
+symmetric
+    alpha == beta, the 8 symmetric duplets;
+symmetric+1
+    alpha == beta + 1 degree, the same 8 duplets with s-bot L turned by 1 degree.
+
+Trials are spread round-robin over the condition's duplets (trial i uses
+duplet ``i mod m``, repeat ``i div m``).  Every level reuses the same trials
+(common random numbers): the noise draws are U[-1, 1] numbers from each
+trial's key, multiplied by the level, so the curves differ only by the noise
+amplitude.  The symmetric and symmetric+1 conditions share their keys and
+distances too, so they differ only by the 1 degree.
+
+``noise_sweep.nc`` (dims condition, noise_scale, trial) holds each trial's
+fitness ``F``, ``success``, ``gripper``, its ``alpha``/``beta``, and the summaries
+``mean_fitness``, ``fitness_ci_low``/``fitness_ci_high`` (95 % percentile
+bootstrap of the mean), ``success_rate``.  Its ``sym0_*`` variables record the
+symmetry check at noise 0 (traces of the symmetric trials compared bitwise
+between the two robots), and ``sym0_ulp_*`` the same symmetric trials at
+noise 0 with s-bot L turned by one float32 ulp (4.8e-7 rad): whether an
+asymmetry of the size of a rounding error is enough to allocate roles.
+"""
+from __future__ import annotations
+
+
+import numpy as np
+import xarray as xr
+
+CONDITIONS = ("asymmetric", "symmetric", "symmetric+1")
+# Key streams under the sweep's seed: symmetric and symmetric+1 share one.
+_STREAMS = {"asymmetric": 0, "symmetric": 1, "symmetric+1": 1}
+OFFSET_DEG = 1.0
+BOOTSTRAP_RESAMPLES = 2000
+CI_LEVEL = 0.95
+SYMMETRY_CHECK_TRIALS = 64
+
+GENOTYPE_VARIABLES = ("chosen_genotype", "selected_genotype", "genotype", "best_genotype")
+
+
+# ---------------------------------------------------------------- the selected controller
+
+
+def load_chosen_genotype(path) -> tuple[np.ndarray, dict]:
+    """The selected controller in ``selection.nc``: (genotype (263,), info dict).
+
+    Looks for a 263-gene variable named ``chosen_genotype`` (or one of
+    GENOTYPE_VARIABLES); ``info`` holds ``chosen_run`` and
+    ``chosen_generation`` (from variables or attributes) when present.
+    Raises DatasetError naming the file when it is missing, unreadable or
+    holds no usable genotype.
+    """
+    from .. import ctrnn
+    from ..io import DatasetError, open_dataset
+
+    ds = open_dataset(path)
+    name = next((v for v in GENOTYPE_VARIABLES if v in ds.variables), None)
+    if name is None:
+        raise DatasetError(
+            f"dataset {path} holds no selected genotype (expected a variable named one of "
+            f"{', '.join(GENOTYPE_VARIABLES)})"
+        )
+    g = np.asarray(ds[name].values, dtype=np.float64).squeeze()
+    if g.shape != (ctrnn.GENOTYPE_LENGTH,):
+        raise DatasetError(
+            f"dataset {path}: variable {name!r} has shape {ds[name].shape}, expected ({ctrnn.GENOTYPE_LENGTH},) genes"
+        )
+    if not np.all(np.isfinite(g)):
+        raise DatasetError(f"dataset {path}: variable {name!r} holds non-finite genes")
+    info = {"source": str(path), "variable": name}
+    for key in ("chosen_run", "chosen_generation"):
+        if key in ds.variables:
+            info[key] = int(np.asarray(ds[key].values).squeeze())
+        elif key in ds.attrs:
+            info[key] = int(ds.attrs[key])
+    return g, info
+
+
+# ---------------------------------------------------------------- trials
+
+
+def condition_duplets(condition: str) -> np.ndarray:
+    """The (alpha, beta) duplets of a condition, radians."""
+    from .. import orientations
+
+    d = orientations.duplets(8)
+    sym = orientations.is_symmetric(d)
+    if condition == "asymmetric":
+        return d[~sym]
+    if condition == "symmetric":
+        return d[sym]
+    if condition == "symmetric+1":
+        s = d[sym].copy()
+        s[:, 0] += np.radians(OFFSET_DEG)  # alpha = beta + 1 degree
+        return s
+    raise ValueError(f"condition must be one of {', '.join(CONDITIONS)}; got {condition!r}")
+
+
+def round_robin_trials(seed: int, duplets, n_trials: int, stream=()):
+    """``n_trials`` trials spread over ``duplets``: trial i has duplet i mod m and repeat i div m."""
+    from .. import evaluate
+
+    m = len(duplets)
+    repeats = -(-int(n_trials) // m)
+    trials = evaluate.make_trials(seed, duplets, repeats, stream=stream)
+    # make_trials orders by (duplet, repeat); reorder by (repeat, duplet).
+    order = np.lexsort((trials.duplet, trials.repeat))[: int(n_trials)]
+    return trials.subset(order)
+
+
+def condition_trials(condition: str, n_trials: int, seed: int):
+    return round_robin_trials(seed, condition_duplets(condition), n_trials, stream=(_STREAMS[condition],))
+
+
+# ---------------------------------------------------------------- statistics
+
+
+def bootstrap_mean_ci(values, n_resamples=BOOTSTRAP_RESAMPLES, level=CI_LEVEL, seed=0):
+    """Percentile bootstrap CI of the mean over the last axis: (low, high), each of the leading shape."""
+    v = np.asarray(values, dtype=np.float64)
+    lead = v.shape[:-1]
+    n = v.shape[-1]
+    flat = v.reshape(-1, n)
+    rng = np.random.default_rng(seed)
+    idx = rng.integers(0, n, size=(n_resamples, n))
+    q = [(1 - level) / 2, 1 - (1 - level) / 2]
+    lo = np.empty(len(flat))
+    hi = np.empty(len(flat))
+    for i, row in enumerate(flat):
+        means = row[idx].mean(axis=1)
+        lo[i], hi[i] = np.quantile(means, q)
+    return lo.reshape(lead), hi.reshape(lead)
+
+
+# ---------------------------------------------------------------- symmetry at noise 0
+
+
+ULP_RAD = float(np.spacing(np.float32(2 * np.pi)))  # 4.8e-7 rad: the float32 resolution of an angle
+
+
+def ulp_trials(trials):
+    """The same trials with s-bot L turned by ULP_RAD (alpha = beta + one float32 ulp at 2 pi)."""
+    from .. import evaluate
+
+    alpha = np.asarray(trials.alpha, np.float64) + ULP_RAD
+    return evaluate.Trials(alpha, *trials[1:])
+
+
+def symmetry_check(genotype, trials) -> dict:
+    """Record ``trials`` at noise 0 and compare the two robots bitwise.
+
+    Returns the fraction of trials whose hidden states y are bitwise equal
+    for both robots at every step, the largest |y_L - y_R| seen, whether
+    positions stay point-symmetric (p_R == -p_L) bitwise, and whether any
+    trial chose a gripper.
+    """
+    from .. import evaluate
+
+    rec = evaluate.record(genotype, trials, noise_scale=0.0)
+    y = rec["y"].values  # trial, step, robot, neuron
+    same_y = np.all(y[:, :, 0] == y[:, :, 1], axis=(1, 2))
+    pos = rec["pos"].values  # trial, step, robot, xy
+    same_pos = np.all(pos[:, :, 1] == -pos[:, :, 0], axis=(1, 2))
+    return {
+        "n_trials": int(len(trials)),
+        "bitwise_identical_fraction": float(same_y.mean()),
+        "max_abs_dy": float(np.abs(y[:, :, 0] - y[:, :, 1]).max()),
+        "point_symmetric_fraction": float(same_pos.mean()),
+        "any_gripper": bool(np.any(rec["gripper"].values >= 0)),
+        "steps": int(rec.sizes["step"] - 1),
+    }
+
+
+# ---------------------------------------------------------------- the sweep
+
+
+def sweep(genotype, levels, n_trials: int, seed: int, bootstrap_seed: int | None = None,
+          symmetry_trials: int = SYMMETRY_CHECK_TRIALS) -> xr.Dataset:
+    """Run the sweep; returns the ``noise_sweep.nc`` dataset (without provenance)."""
+    from .. import evaluate
+
+    levels = np.asarray(levels, dtype=np.float64)
+    if levels.ndim != 1 or len(levels) < 1 or np.any(~np.isfinite(levels)) or np.any(levels < 0):
+        raise ValueError(f"noise levels must be finite numbers >= 0, got {levels.tolist()}")
+    if len(np.unique(levels)) != len(levels):
+        raise ValueError(f"noise levels must be distinct, got {levels.tolist()}")
+    levels = np.sort(levels)
+    n_trials = int(n_trials)
+    if n_trials < 1:
+        raise ValueError(f"trials must be a positive integer, got {n_trials}")
+    C, L, N = len(CONDITIONS), len(levels), n_trials
+    shape = (C, L, N)
+    out = {k: np.empty(shape, dt) for k, dt in (
+        ("F", np.float64), ("success", bool), ("gripper", np.int8), ("n_collisions", np.int32), ("end_step", np.int32))}
+    per_trial = {k: np.empty((C, N), dt) for k, dt in (
+        ("alpha", np.float64), ("beta", np.float64), ("distance", np.float64), ("duplet", np.int32), ("repeat", np.int32))}
+    trials_by_condition = {}
+    for c, cond in enumerate(CONDITIONS):
+        trials = condition_trials(cond, N, seed)
+        trials_by_condition[cond] = trials
+        per_trial["alpha"][c] = np.degrees(trials.alpha)
+        per_trial["beta"][c] = np.degrees(trials.beta)
+        per_trial["distance"][c] = trials.distance
+        per_trial["duplet"][c] = trials.duplet
+        per_trial["repeat"][c] = trials.repeat
+        for l, level in enumerate(levels):
+            ds = evaluate.evaluate(genotype, trials, noise_scale=float(level)).isel(genotype=0)
+            out["F"][c, l] = ds["F"].values
+            out["success"][c, l] = ds["gripped"].values
+            out["gripper"][c, l] = ds["gripper"].values
+            out["n_collisions"][c, l] = ds["n_collisions"].values
+            out["end_step"][c, l] = ds["end_step"].values
+
+    mean_f = out["F"].mean(axis=-1)
+    lo, hi = bootstrap_mean_ci(out["F"], seed=seed if bootstrap_seed is None else bootstrap_seed)
+    dims3 = ("condition", "noise_scale", "trial")
+    dims2 = ("condition", "noise_scale")
+    data = {
+        "F": (dims3, out["F"], {"long_name": "trial fitness F = A C S"}),
+        "success": (dims3, out["success"], {"long_name": "a grip was achieved"}),
+        "gripper": (dims3, out["gripper"], {"long_name": "gripping robot: 0 L, 1 R, -1 none"}),
+        "n_collisions": (dims3, out["n_collisions"]),
+        "end_step": (dims3, out["end_step"]),
+        "alpha": (("condition", "trial"), per_trial["alpha"], {"units": "degree", "long_name": "orientation of s-bot L"}),
+        "beta": (("condition", "trial"), per_trial["beta"], {"units": "degree", "long_name": "orientation of s-bot R"}),
+        "distance": (("condition", "trial"), per_trial["distance"], {"units": "cm"}),
+        "duplet": (("condition", "trial"), per_trial["duplet"], {"long_name": "index into the condition's duplets"}),
+        "repeat": (("condition", "trial"), per_trial["repeat"]),
+        "mean_fitness": (dims2, mean_f, {"long_name": "mean trial fitness"}),
+        "fitness_ci_low": (dims2, lo, {"long_name": f"{CI_LEVEL:.0%} percentile bootstrap CI of the mean, low"}),
+        "fitness_ci_high": (dims2, hi, {"long_name": f"{CI_LEVEL:.0%} percentile bootstrap CI of the mean, high"}),
+        "success_rate": (dims2, out["success"].mean(axis=-1)),
+        "gripper_L_fraction": (dims2, _gripper_l_fraction(out["gripper"]),
+                               {"long_name": "fraction of successes with s-bot L as gripper"}),
+    }
+    attrs = {
+        "offset_deg": OFFSET_DEG,
+        "bootstrap_resamples": BOOTSTRAP_RESAMPLES,
+        "ci_level": CI_LEVEL,
+        "trial_assignment": "round-robin over the condition's duplets; same trials at every noise level",
+    }
+    if 0.0 in levels:
+        sym = trials_by_condition["symmetric"]
+        k = min(len(sym), int(symmetry_trials))
+        check = symmetry_check(genotype, sym.subset(np.arange(k)))
+        data.update({
+            f"sym0_{key}": ((), value) for key, value in check.items()
+        })
+        zero = int(np.flatnonzero(levels == 0.0)[0])
+        attrs["sym0_gripper_chosen_trials"] = int(np.sum(out["gripper"][CONDITIONS.index("symmetric"), zero] >= 0))
+        # Would rounding-sized differences break the symmetry?  Turn s-bot L by one float32 ulp at 2 pi.
+        ulp = ulp_trials(sym)
+        res = evaluate.evaluate(genotype, ulp, noise_scale=0.0).isel(genotype=0)
+        ulp_check = symmetry_check(genotype, ulp.subset(np.arange(k)))
+        data.update({
+            "sym0_ulp_rad": ((), ULP_RAD, {"long_name": "offset of s-bot L: one float32 ulp at 2 pi"}),
+            "sym0_ulp_success_rate": ((), float(res["gripped"].mean())),
+            "sym0_ulp_mean_fitness": ((), float(res["F"].mean())),
+            "sym0_ulp_n_trials": ((), int(len(ulp))),
+            "sym0_ulp_max_abs_dy": ((), ulp_check["max_abs_dy"]),
+        })
+    return xr.Dataset(
+        data,
+        coords={
+            "condition": ("condition", list(CONDITIONS)),
+            "noise_scale": ("noise_scale", levels, {"long_name": "factor on all noise terms"}),
+            "trial": ("trial", np.arange(N)),
+        },
+        attrs=attrs,
+    )
+
+
+def _gripper_l_fraction(gripper):
+    g = np.asarray(gripper)
+    n_success = np.sum(g >= 0, axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(n_success > 0, np.sum(g == 0, axis=-1) / np.maximum(n_success, 1), np.nan)
+
+
+# ---------------------------------------------------------------- command line
+
+
+def register(sub):
+    p = sub.add_parser("noise-sweep", help="the noise sweep of Fig. 5 on the selected controller")
+    p.add_argument("--selection", required=True, help="selection.nc holding the chosen genotype")
+    p.add_argument("--out", required=True, help="noise_sweep.nc to write")
+    p.add_argument("--levels", required=True, type=float, nargs="+", help="noise factors, e.g. 0 0.01 0.1 1")
+    p.add_argument("--trials", required=True, type=int, help="trials per condition and level")
+    p.add_argument("--seed", required=True, type=int)
+    p.add_argument("--workflow-config", default=None, help="resolved workflow config (for provenance)")
+    p.set_defaults(func=run)
+
+    f = sub.add_parser("noise-figure", help="Fig. 5: mean fitness against the noise factor")
+    f.add_argument("sweep", help="noise_sweep.nc")
+    f.add_argument("--out", required=True, help="PNG path (a PDF is written beside it)")
+    f.set_defaults(func=run_figure)
+
+
+def run(args):
+    from .. import cli
+    from ..io import DatasetError, write_dataset
+
+    parser = args._parser
+    if args.trials < 1:
+        parser.error(f"--trials must be a positive integer, got {args.trials}")
+    if any(not np.isfinite(v) or v < 0 for v in args.levels):
+        parser.error(f"--levels must be finite numbers >= 0, got {args.levels}")
+    if len(set(args.levels)) != len(args.levels):
+        parser.error(f"--levels must be distinct, got {args.levels}")
+    if not 0 <= args.seed < 2**32:
+        parser.error(f"--seed must be in [0, 2**32), got {args.seed}")
+    out = cli.writable_output(parser, args.out)
+    config = cli.load_workflow_config(args.workflow_config)
+    try:
+        genotype, info = load_chosen_genotype(args.selection)
+    except DatasetError as exc:
+        print(f"error: {exc}")
+        return 1
+    ds = sweep(genotype, args.levels, args.trials, args.seed)
+    ds.attrs.update({f"selection_{k}": v for k, v in info.items()})
+    write_dataset(ds, out, config=config, seed=args.seed)
+    for cond in CONDITIONS:
+        row = ds.sel(condition=cond)
+        print(f"{cond:>12}: " + "  ".join(
+            f"{s:g}:{f:.1f}" for s, f in zip(row.noise_scale.values, row.mean_fitness.values)))
+    if "sym0_bitwise_identical_fraction" in ds:
+        print(f"noise 0, symmetric: y bitwise identical in {ds.sym0_bitwise_identical_fraction.item():.0%} "
+              f"of {ds.sym0_n_trials.item()} recorded trials (max |y_L - y_R| = {ds.sym0_max_abs_dy.item():g})")
+    print(f"wrote {out}")
+    return 0
+
+
+def run_figure(args):
+    from ..io import DatasetError, open_dataset
+    from ..plots import noise as plot
+
+    try:
+        ds = open_dataset(args.sweep, required=("mean_fitness", "fitness_ci_low", "fitness_ci_high", "success_rate"))
+    except DatasetError as exc:
+        print(f"error: {exc}")
+        return 1
+    for path in plot.noise_figure(ds, args.out):
+        print(f"wrote {path}")
+    return 0

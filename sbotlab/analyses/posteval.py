@@ -1,0 +1,282 @@
+"""Post-evaluation of the chosen controller (section 6.2) and the recorded trials of Fig. 3.
+
+``sbotlab posteval``: the chosen genotype of ``selection.nc`` on every Theta_8
+duplet ``trials_per_duplet`` times (keyed by the post-evaluation seed,
+distance from U[25, 30] cm, full noise).  The simulated post-evaluation is
+binary and allows no recovery manoeuvre: a trial ends
+
+* at a grip (success),
+* at the first penalised collision, i.e. one that is not an accepted grasping
+  manoeuvre (failure), or
+* after 250 steps = 50 simulated seconds (failure, time limit).
+
+So ``success`` is "a grip within the time limit, before any penalised
+collision".  ``--max-collisions 20`` gives the section-5 rule instead (a
+trial survives up to 19 penalised collisions).
+
+``sbotlab snapshots``: per-step recordings of the chosen controller on
+Theta_8 trials (snapshots seed, same trial rules), keeping one typical
+successful and one typical failed trial, with the steps shown in Fig. 3.
+"""
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+import xarray as xr
+
+from ..io import DatasetError, open_dataset
+from . import roles
+
+SELECTION_VARS = ("chosen_genotype", "chosen_run", "chosen_generation", "fallback_used")
+POSTEVAL_VARS = ("success", "gripper", "fitness", "end_step", "n_collisions", "success_rate", "role_ratio")
+POSTEVAL_MAX_COLLISIONS = 1
+PHASES = ("initial", "starting", "role allocation", "gripping", "grip")
+GRIP_LEAD_STEPS = 10  # the 'gripping' snapshot: 2 s (10 steps) before the trial's last step
+END_CRITERION = (
+    "a post-evaluation trial ends at a grip (success), at the first penalised collision, i.e. one that is "
+    "not an accepted grasping manoeuvre (failure), or after 250 steps = 50 s (failure)"
+)
+
+
+def end_criterion(max_collisions: int) -> str:
+    if int(max_collisions) == 1:
+        return END_CRITERION
+    return (
+        f"a post-evaluation trial ends at a grip (success), at {int(max_collisions)} penalised collisions "
+        "(failure), or after 250 steps = 50 s (failure)"
+    )
+
+
+def chosen_genotype(sel: xr.Dataset) -> np.ndarray:
+    """The chosen controller's genotype (263,) from a selection dataset."""
+    g = np.asarray(sel["chosen_genotype"].values, dtype=np.float64)
+    if g.ndim != 1 or not np.all(np.isfinite(g)):
+        raise DatasetError("selection dataset: chosen_genotype must be a finite 1-D genotype")
+    return g
+
+
+def to_duplet_trial(res: xr.Dataset, duplets_rad, n_per_duplet: int) -> xr.Dataset:
+    """Reshape the (trial,) records of one genotype from ``evaluate.evaluate`` to (duplet, trial)."""
+    from .. import orientations
+
+    m = len(duplets_rad)
+    duplet = np.asarray(res["duplet"].values)
+    order = np.lexsort((np.asarray(res["repeat"].values), duplet))
+    if len(duplet) != m * n_per_duplet or np.any(np.bincount(duplet, minlength=m) != n_per_duplet):
+        raise ValueError(f"expected {n_per_duplet} trials for each of {m} duplets")
+    r = res.isel(trial=order)
+
+    def grid(name, dtype):
+        return np.asarray(r[name].values, dtype=dtype).reshape(m, n_per_duplet)
+
+    dims = ("duplet", "trial")
+    ds = xr.Dataset(
+        {
+            "success": (dims, grid("gripped", bool), {"long_name": "a grip within the time limit, no penalised collision"}),
+            "gripper": (dims, grid("gripper", np.int8), {"long_name": "gripping robot: 0 s-bot L, 1 s-bot R, -1 none"}),
+            "fitness": (dims, grid("F", np.float64), {"long_name": "trial fitness F = A C S (eq. 4)"}),
+            "end_step": (dims, grid("end_step", np.int32), {"long_name": "steps the trial ran"}),
+            "n_collisions": (dims, grid("n_collisions", np.int32), {"long_name": "penalised collisions"}),
+            "d_rr": (dims, grid("d_rr", np.float64), {"units": "cm", "long_name": "final centre distance"}),
+            "distance": (dims, grid("distance", np.float64), {"units": "cm", "long_name": "initial distance"}),
+        },
+        coords={
+            "duplet": ("duplet", np.arange(m)),
+            "trial": ("trial", np.arange(n_per_duplet)),
+            "alpha": ("duplet", np.degrees(duplets_rad[:, 0]), {"units": "degree", "long_name": "orientation of s-bot L"}),
+            "beta": ("duplet", np.degrees(duplets_rad[:, 1]), {"units": "degree", "long_name": "orientation of s-bot R"}),
+            "symmetric": ("duplet", orientations.is_symmetric(duplets_rad), {"long_name": "alpha == beta"}),
+        },
+    )
+    return roles.summarise(ds)
+
+
+def posteval_dataset(genotype, theta_n: int = 8, trials_per_duplet: int = 1000, seed: int = 2002,
+                     noise_scale: float = 1.0, max_collisions: int = POSTEVAL_MAX_COLLISIONS) -> xr.Dataset:
+    """Post-evaluate one genotype on Theta_n duplets x trials_per_duplet; dims (duplet, trial)."""
+    from .. import evaluate, orientations
+
+    d = orientations.duplets(theta_n)
+    trials = evaluate.make_trials(seed, d, trials_per_duplet)
+    res = evaluate.evaluate(genotype, trials, noise_scale=noise_scale,
+                            world_overrides={"max_collisions": int(max_collisions)}).isel(genotype=0)
+    ds = to_duplet_trial(res, d, trials_per_duplet)
+    ds.attrs.update({
+        "theta_n": int(theta_n),
+        "trials_per_duplet": int(trials_per_duplet),
+        "seed": int(seed),
+        "noise_scale": float(noise_scale),
+        "max_collisions": int(max_collisions),
+        "end_criterion": end_criterion(max_collisions),
+    })
+    return ds
+
+
+# -------------------------------------------------------------- snapshots
+
+
+def snapshot_steps(end_step: int, lead: int = GRIP_LEAD_STEPS) -> np.ndarray:
+    """Steps shown in Fig. 3 for a trial that ran ``end_step`` steps (a simple fixed rule).
+
+    initial = 0, starting = T/3, role allocation = T/2, gripping =
+    max(T/2 + 1, T - lead) (2 s before the end), grip (or end) = T; all
+    rounded and clipped to [0, T], non-decreasing.
+    """
+    T = int(end_step)
+    if T < 0:
+        raise ValueError(f"end_step must be >= 0, got {end_step}")
+    third, half = int(round(T / 3)), int(round(T / 2))
+    steps = np.array([0, third, half, max(half + 1, T - int(lead)), T])
+    return np.maximum.accumulate(np.clip(steps, 0, T))
+
+
+def typical_trial(end_steps, candidates, prefer=None) -> int | None:
+    """Index of the candidate trial whose end step is closest to their median (ties: lowest index).
+
+    If ``prefer`` (boolean mask) selects any candidate, only those are considered.
+    """
+    cand = np.flatnonzero(np.asarray(candidates, bool))
+    if prefer is not None:
+        pref = cand[np.asarray(prefer, bool)[cand]]
+        if len(pref):
+            cand = pref
+    if not len(cand):
+        return None
+    e = np.asarray(end_steps, dtype=np.float64)[cand]
+    return int(cand[np.argmin(np.abs(e - np.median(e)))])
+
+
+def snapshot_dataset(genotype, seed: int = 5005, theta_n: int = 8, trials_per_duplet: int = 4,
+                     noise_scale: float = 1.0, max_collisions: int = POSTEVAL_MAX_COLLISIONS) -> xr.Dataset:
+    """Record the genotype on Theta_n x trials_per_duplet trials; keep one successful and one failed trial.
+
+    The kept trials are the 'typical' ones (end step closest to the median of
+    their kind), asymmetric duplets preferred.  A kind with no trial is left
+    out and says so in ``success_found`` / ``failure_found``.
+    """
+    from .. import evaluate, orientations
+
+    d = orientations.duplets(theta_n)
+    trials = evaluate.make_trials(seed, d, trials_per_duplet)
+    rec = evaluate.record(genotype, trials, noise_scale=noise_scale,
+                          world_overrides={"max_collisions": int(max_collisions)})
+    ok = rec["gripper"].values >= 0
+    asym = ~np.isclose(rec["alpha"].values, rec["beta"].values)
+    end = rec["end_step"].values
+    picks = {"success": typical_trial(end, ok, asym), "failure": typical_trial(end, ~ok, asym)}
+    kept = [(name, i) for name, i in picks.items() if i is not None]
+    out = rec.isel(trial=[i for _, i in kept])
+    out = out.assign_coords(
+        trial=("trial", np.arange(len(kept))),
+        example=("trial", np.array([name for name, _ in kept], dtype=object)),
+        recorded_index=("trial", np.array([i for _, i in kept], dtype=np.int64)),
+    )
+    out["phase_step"] = (
+        ("trial", "phase"),
+        np.stack([snapshot_steps(int(e)) for e in out["end_step"].values]) if kept else np.zeros((0, len(PHASES)), int),
+        {"long_name": "steps shown in Fig. 3 (fixed fractions of the trial, see snapshot_steps)"},
+    )
+    out = out.assign_coords(phase=("phase", np.array(PHASES, dtype=object)))
+    out.attrs.update({
+        "n_recorded": int(len(trials)),
+        "n_recorded_success": int(ok.sum()),
+        "success_found": int(picks["success"] is not None),
+        "failure_found": int(picks["failure"] is not None),
+        "theta_n": int(theta_n),
+        "trials_per_duplet": int(trials_per_duplet),
+        "seed": int(seed),
+        "noise_scale": float(noise_scale),
+        "max_collisions": int(max_collisions),
+        "end_criterion": end_criterion(max_collisions),
+        "choice_rule": "typical trial: end step closest to the median of its kind, asymmetric duplets preferred",
+    })
+    return out
+
+
+# -------------------------------------------------------------------- CLI
+
+
+def _add_common(p, trials_default):
+    p.add_argument("--selection", required=True, help="selection.nc with the chosen genotype")
+    p.add_argument("--out", required=True, help="dataset to write")
+    p.add_argument("--theta-n", type=int, default=8)
+    p.add_argument("--trials-per-duplet", type=int, default=trials_default)
+    p.add_argument("--noise-scale", type=float, default=1.0)
+    p.add_argument("--max-collisions", type=int, default=POSTEVAL_MAX_COLLISIONS,
+                   help="a trial ends at this many penalised collisions (post-evaluation: 1, no recovery)")
+    p.add_argument("--workflow-config", default=None, help="resolved workflow config, for provenance")
+
+
+def register(sub):
+    p = sub.add_parser("posteval", help="post-evaluate the chosen controller on Theta_8 (Fig. 4)")
+    _add_common(p, 1000)
+    p.add_argument("--seed", type=int, default=2002)
+    p.set_defaults(func=run_posteval)
+
+    s = sub.add_parser("snapshots", help="record trials of the chosen controller for Fig. 3")
+    _add_common(s, 4)
+    s.add_argument("--seed", type=int, default=5005)
+    s.set_defaults(func=run_snapshots)
+
+
+def _check_args(args):
+    for name in ("theta_n", "trials_per_duplet", "max_collisions"):
+        if getattr(args, name) < 1:
+            args._parser.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+    if not np.isfinite(args.noise_scale) or args.noise_scale < 0:
+        args._parser.error(f"--noise-scale must be a finite number >= 0, got {args.noise_scale}")
+
+
+def _selection_attrs(sel: xr.Dataset) -> dict:
+    return {
+        "chosen_run": int(sel["chosen_run"].item()),
+        "chosen_generation": int(sel["chosen_generation"].item()),
+        "fallback_used": int(bool(sel["fallback_used"].item())),
+    }
+
+
+def _run(args, build):
+    """Open the selection, build the dataset and write it: (exit code, dataset or None)."""
+    from .. import cli, io
+
+    _check_args(args)
+    out = cli.writable_output(args._parser, args.out)
+    config = cli.load_workflow_config(args.workflow_config)
+    try:
+        sel = open_dataset(args.selection, required=SELECTION_VARS)
+        genotype = chosen_genotype(sel)
+        ds = build(genotype)
+    except (DatasetError, ValueError) as exc:
+        print(f"sbotlab {args.command}: error: {exc}", file=sys.stderr)
+        return 1, None
+    ds.attrs.update(_selection_attrs(sel))
+    io.write_dataset(ds, out, config=config, seed=args.seed)
+    return 0, ds
+
+
+def run_posteval(args) -> int:
+    code, ds = _run(args, lambda g: posteval_dataset(g, args.theta_n, args.trials_per_duplet, args.seed,
+                                                     args.noise_scale, args.max_collisions))
+    if code:
+        return code
+    sym = ds["symmetric"].values
+    print(
+        f"posteval: {ds.sizes['duplet']} duplets x {ds.sizes['trial']} trials; success rate "
+        f"{float(ds.success.mean()):.3f} (median per duplet: asymmetric "
+        f"{np.median(ds.success_rate.values[~sym]):.3f}, symmetric {np.median(ds.success_rate.values[sym]):.3f}); "
+        f"role ratio defined for {int(np.isfinite(ds.role_ratio.values).sum())} duplets"
+    )
+    return 0
+
+
+def run_snapshots(args) -> int:
+    code, ds = _run(args, lambda g: snapshot_dataset(g, args.seed, args.theta_n, args.trials_per_duplet,
+                                                     args.noise_scale, args.max_collisions))
+    if code:
+        return code
+    print(
+        f"snapshots: {ds.attrs['n_recorded_success']} of {ds.attrs['n_recorded']} recorded trials succeeded; "
+        f"kept {list(ds['example'].values)}"
+    )
+    return 0

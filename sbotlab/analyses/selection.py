@@ -1,0 +1,469 @@
+"""Selection of the controller for the real robots (section 6, second paragraph).
+
+1. Runs: those whose best genotype reached F = 100 during evolution.  If none
+   did (likely at small scales) fall back to the runs with the highest best
+   fitness (every run whose ``max_fitness`` equals the maximum over runs).
+   The datasets record which rule was used (``fallback_used``).
+2. Pool: the best genotype of every ``stride``-th generation from
+   ``first_generation`` to the last generation of each of those runs, in
+   (run, generation) order.  The paper's pool is generations 5,000-10,000
+   (stride 1).
+3. Each pool member is evaluated on the same trial set: every Theta_n duplet
+   ``trials_per_duplet`` times, keyed by the selection seed, initial distance
+   from U[25, 30] cm, full noise, under the trial rules of section 5 (a trial
+   ends at a grip, at 20 penalised collisions or after 250 steps).
+4. The chosen controller is the member with the highest mean fitness F (ties:
+   the first in pool order).
+
+The pool is split into ``chunks`` jobs (``sbotlab select-chunk``), one file
+each, merged by ``sbotlab select-merge`` into ``selection.nc``.  Every chunk
+measures its evaluation time, from which the merge reports seconds per pool
+member and per trial and a paper-scale estimate.
+"""
+from __future__ import annotations
+
+import platform
+import sys
+import time
+
+import numpy as np
+import xarray as xr
+
+from ..io import DatasetError, open_dataset
+
+EVOLUTION_VARS = ("best_genotype", "best_fitness", "reached_F100", "max_fitness")
+SELECTION_VARS = ("chosen_genotype", "chosen_run", "chosen_generation", "mean_fitness", "success_rate", "fallback_used")
+CHUNK_VARS = ("mean_fitness", "success_rate", "duplet_mean_fitness", "duplet_success_rate")
+# Trial-set settings that every chunk of one selection must share.
+SETTINGS = ("first_generation", "stride", "theta_n", "trials_per_duplet", "seed", "noise_scale", "max_collisions", "chunks")
+PAPER_POOL = 20_000  # 4 runs x generations 5,000-9,999
+PAPER_TRIALS = 36_000  # 36 duplets x 1,000
+ROWS_PER_CALL = 16_384  # genotype x trial rows per evaluate() call (bounds memory)
+SECTION5_MAX_COLLISIONS = 20
+
+
+# ------------------------------------------------------------------ pool
+
+
+def machine() -> str:
+    """A one-line description of the machine, for timing records."""
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.lower().startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    try:
+        import jax
+
+        device = jax.devices()[0].platform
+    except Exception:  # pragma: no cover - jax always importable here
+        device = "?"
+    return f"{cpu}; jax device {device}; python {sys.version.split()[0]}"
+
+
+def check_evolution(evo: xr.Dataset, path="evolution dataset") -> xr.Dataset:
+    """Raise DatasetError unless ``evo`` has the evolution.nc layout."""
+    missing = [v for v in EVOLUTION_VARS if v not in evo.variables]
+    if missing:
+        raise DatasetError(f"dataset {path} lacks required variables: {', '.join(missing)}")
+    dims = evo["best_genotype"].dims
+    if dims != ("run", "generation", "gene"):
+        raise DatasetError(f"dataset {path}: best_genotype has dims {dims}, expected ('run', 'generation', 'gene')")
+    if evo.sizes["run"] == 0 or evo.sizes["generation"] == 0:
+        raise DatasetError(f"dataset {path} holds no runs or no generations")
+    return evo
+
+
+def pooled_runs(evo: xr.Dataset, atol: float = 1e-9):
+    """(run seeds to take the pool from, fallback_used).
+
+    The runs that reached F = 100; if none did, every run whose best fitness
+    ``max_fitness`` is within ``atol`` of the highest over all runs.
+    """
+    runs = evo["run"].values
+    reached = np.asarray(evo["reached_F100"].values, dtype=bool)
+    if reached.any():
+        return runs[reached], False
+    best = np.asarray(evo["max_fitness"].values, dtype=np.float64)
+    if not np.any(np.isfinite(best)):
+        raise DatasetError("evolution dataset: no run has a finite max_fitness")
+    top = best >= np.nanmax(best) - atol
+    return runs[top], True
+
+
+def pool_generations(generations, first_generation: int, stride: int) -> np.ndarray:
+    """Generations first_generation, first_generation + stride, ... present in ``generations``."""
+    if int(stride) != stride or stride < 1:
+        raise ValueError(f"stride must be a positive integer, got {stride!r}")
+    if int(first_generation) != first_generation or first_generation < 0:
+        raise ValueError(f"first_generation must be a non-negative integer, got {first_generation!r}")
+    g = np.asarray(generations, dtype=np.int64)
+    keep = (g >= first_generation) & ((g - first_generation) % int(stride) == 0)
+    if not keep.any():
+        raise ValueError(
+            f"no generation >= first_generation {first_generation} in the evolution dataset "
+            f"(its generations run {g.min()}..{g.max()})"
+        )
+    return g[keep]
+
+
+def pool_members(evo: xr.Dataset, first_generation: int, stride: int) -> xr.Dataset:
+    """The selection pool: one entry per (run, generation), in run-then-generation order.
+
+    Returns a Dataset with dim ``member`` (coords member, run, generation) and
+    ``genotype`` (member, gene), plus attrs fallback_used (0/1) and pooled_runs.
+    """
+    check_evolution(evo)
+    runs, fallback = pooled_runs(evo)
+    gens = pool_generations(evo["generation"].values, first_generation, stride)
+    run_col = np.repeat(runs, len(gens))
+    gen_col = np.tile(gens, len(runs))
+    # Outer (orthogonal) selection reads only the pooled rows from a lazily opened file.
+    block = evo["best_genotype"].sel(run=runs, generation=gens).transpose("run", "generation", "gene")
+    genotypes = np.asarray(block.values, np.float64).reshape(len(run_col), -1)
+    out = xr.Dataset(
+        {"genotype": (("member", "gene"), genotypes)},
+        coords={
+            "member": ("member", np.arange(len(run_col))),
+            "run": ("member", run_col.astype(np.int64)),
+            "generation": ("member", gen_col.astype(np.int64)),
+        },
+        attrs={"fallback_used": int(fallback), "pooled_runs": np.asarray(runs, dtype=np.int64)},
+    )
+    return out
+
+
+def chunk_index(n_members: int, chunks: int, k: int) -> np.ndarray:
+    """Pool indices of chunk ``k`` of ``chunks``: contiguous, sizes differing by at most one (may be empty)."""
+    if int(chunks) != chunks or chunks < 1:
+        raise ValueError(f"chunks must be a positive integer, got {chunks!r}")
+    if int(k) != k or not 0 <= k < chunks:
+        raise ValueError(f"chunk index must be in 0..{chunks - 1}, got {k!r}")
+    return np.array_split(np.arange(n_members), int(chunks))[int(k)]
+
+
+def selection_trials(theta_n: int, trials_per_duplet: int, seed: int):
+    """The one trial set every pool member is evaluated on, and its duplets (radians)."""
+    from .. import evaluate, orientations
+
+    d = orientations.duplets(theta_n)
+    return evaluate.make_trials(seed, d, trials_per_duplet), d
+
+
+# ------------------------------------------------------------ evaluation
+
+
+def evaluate_members(genotypes, trials, n_duplets: int, noise_scale: float = 1.0,
+                     max_collisions: int = SECTION5_MAX_COLLISIONS, rows_per_call: int = ROWS_PER_CALL,
+                     warmup: bool = True):
+    """Per-member summaries of ``genotypes`` (G, 263) on ``trials``.
+
+    Returns a dict: mean_fitness (G,), success_rate (G,), mean_collisions (G,),
+    duplet_mean_fitness (G, n_duplets), duplet_success_rate (G, n_duplets),
+    and timing: batch_seconds, batch_sizes (lists).  With ``warmup`` the first
+    batch runs once untimed first, so that the timed batches of that size
+    exclude compilation.
+    """
+    from .. import evaluate
+
+    g = np.asarray(genotypes, dtype=np.float64).reshape(-1, np.shape(genotypes)[-1])
+    G, N = g.shape[0], len(trials)
+    duplet = np.asarray(trials.duplet)
+    counts = np.bincount(duplet, minlength=n_duplets)
+    out = {
+        "mean_fitness": np.full(G, np.nan),
+        "success_rate": np.full(G, np.nan),
+        "mean_collisions": np.full(G, np.nan),
+        "duplet_mean_fitness": np.full((G, n_duplets), np.nan),
+        "duplet_success_rate": np.full((G, n_duplets), np.nan),
+        "batch_seconds": [],
+        "batch_sizes": [],
+    }
+    per_call = max(1, int(rows_per_call) // max(N, 1))
+    overrides = {"max_collisions": int(max_collisions)}
+    if warmup and G:
+        # Compile for this batch shape before timing, so the timings are the steady cost.
+        evaluate.run_trials(g[:per_call], trials, noise_scale=noise_scale, world_overrides=overrides)
+    for start in range(0, G, per_call):
+        stop = min(G, start + per_call)
+        t0 = time.perf_counter()
+        res = evaluate.evaluate(g[start:stop], trials, noise_scale=noise_scale, world_overrides=overrides)
+        F = res["F"].values
+        ok = res["gripped"].values
+        nc = res["n_collisions"].values
+        out["batch_seconds"].append(time.perf_counter() - t0)
+        out["batch_sizes"].append(stop - start)
+        out["mean_fitness"][start:stop] = F.mean(axis=1)
+        out["success_rate"][start:stop] = ok.mean(axis=1)
+        out["mean_collisions"][start:stop] = nc.mean(axis=1)
+        for j in range(stop - start):
+            out["duplet_mean_fitness"][start + j] = np.bincount(duplet, weights=F[j], minlength=n_duplets) / counts
+            out["duplet_success_rate"][start + j] = np.bincount(duplet, weights=ok[j], minlength=n_duplets) / counts
+    return out
+
+
+def steady_seconds_per_member(batch_seconds, batch_sizes) -> float:
+    """Seconds per member over the batches of the first batch's size (compiled by the warm-up).
+
+    A last, smaller batch has another shape and may include a compilation, so it is left out
+    unless it is the only batch.
+    """
+    t = np.asarray(batch_seconds, dtype=np.float64)
+    n = np.asarray(batch_sizes, dtype=np.float64)
+    if len(t) == 0:
+        return float("nan")
+    full = n == n[0]
+    return float(t[full].sum() / n[full].sum())
+
+
+def _duplet_coords(d):
+    from .. import orientations
+
+    return {
+        "duplet": ("duplet", np.arange(len(d))),
+        "alpha": ("duplet", np.degrees(d[:, 0]), {"units": "degree", "long_name": "orientation of s-bot L"}),
+        "beta": ("duplet", np.degrees(d[:, 1]), {"units": "degree", "long_name": "orientation of s-bot R"}),
+        "symmetric": ("duplet", orientations.is_symmetric(d)),
+    }
+
+
+def chunk_dataset(evo: xr.Dataset, k: int, chunks: int, first_generation: int, stride: int, theta_n: int,
+                  trials_per_duplet: int, seed: int, noise_scale: float = 1.0,
+                  max_collisions: int = SECTION5_MAX_COLLISIONS) -> xr.Dataset:
+    """Evaluate chunk ``k`` of the pool; a Dataset with dims member (this chunk's) and duplet."""
+    pool = pool_members(evo, first_generation, stride)
+    idx = chunk_index(pool.sizes["member"], chunks, k)
+    members = pool.isel(member=idx)
+    trials, d = selection_trials(theta_n, trials_per_duplet, seed)
+    t0 = time.perf_counter()
+    if len(idx):
+        res = evaluate_members(members["genotype"].values, trials, len(d), noise_scale, max_collisions)
+    else:
+        empty = np.zeros((0,))
+        res = {"mean_fitness": empty, "success_rate": empty, "mean_collisions": empty,
+               "duplet_mean_fitness": np.zeros((0, len(d))), "duplet_success_rate": np.zeros((0, len(d))),
+               "batch_seconds": [], "batch_sizes": []}
+    wall = time.perf_counter() - t0
+    spm = steady_seconds_per_member(res["batch_seconds"], res["batch_sizes"])
+    ds = xr.Dataset(
+        {
+            "mean_fitness": ("member", res["mean_fitness"], {"long_name": "mean trial fitness F over the trial set"}),
+            "success_rate": ("member", res["success_rate"], {"long_name": "fraction of trials ending in a grip"}),
+            "mean_collisions": ("member", res["mean_collisions"], {"long_name": "mean penalised collisions per trial"}),
+            "duplet_mean_fitness": (("member", "duplet"), res["duplet_mean_fitness"]),
+            "duplet_success_rate": (("member", "duplet"), res["duplet_success_rate"]),
+        },
+        coords={
+            "member": ("member", members["member"].values, {"long_name": "index in the whole pool"}),
+            "run": ("member", members["run"].values, {"long_name": "evolutionary run (seed)"}),
+            "generation": ("member", members["generation"].values),
+            **_duplet_coords(d),
+        },
+        attrs={
+            "chunk": int(k),
+            "pool_size": int(pool.sizes["member"]),
+            "fallback_used": int(pool.attrs["fallback_used"]),
+            "pooled_runs": pool.attrs["pooled_runs"],
+            "first_generation": int(first_generation),
+            "stride": int(stride),
+            "theta_n": int(theta_n),
+            "trials_per_duplet": int(trials_per_duplet),
+            "seed": int(seed),
+            "noise_scale": float(noise_scale),
+            "max_collisions": int(max_collisions),
+            "chunks": int(chunks),
+            "n_trials": int(len(trials)),
+            "eval_seconds": float(wall),
+            "seconds_per_member": spm,
+            "machine": machine(),
+        },
+    )
+    return ds
+
+
+def chunk_runtime_minutes(config: dict, seconds_per_trial: float = 3e-4, safety: float = 2.0) -> int:
+    """Upper bound on one select-chunk job's runtime (minutes) for a workflow config.
+
+    Assumes every run is pooled and ``seconds_per_trial`` on one core (a
+    trial that lasts all 250 steps), times ``safety``, plus 5 minutes.
+    """
+    ev, sel = config["evolution"], config["selection"]
+    per_run = max(0, -(-(int(ev["generations"]) - int(sel["first_generation"])) // int(sel["stride"])))
+    members = -(-int(ev["runs"]) * per_run // int(sel["chunks"]))
+    n = int(sel["theta_n"])
+    trials = n * (n + 1) // 2 * int(sel["trials_per_duplet"])
+    return max(10, int(members * trials * seconds_per_trial / 60 * safety) + 5)
+
+
+# ------------------------------------------------------------------ merge
+
+
+def merge_chunks(evo: xr.Dataset, chunk_list, names=None) -> xr.Dataset:
+    """Check that the chunks cover the pool exactly once with one trial set, and pick the controller."""
+    if not chunk_list:
+        raise ValueError("select-merge needs at least one chunk dataset")
+    names = list(names) if names is not None else [f"chunk #{i}" for i in range(len(chunk_list))]
+    first = chunk_list[0]
+    for ds, name in zip(chunk_list, names):
+        missing = [v for v in CHUNK_VARS if v not in ds.variables]
+        if missing:
+            raise DatasetError(f"dataset {name} lacks required variables: {', '.join(missing)}")
+        for key in SETTINGS:
+            if ds.attrs.get(key) != first.attrs.get(key):
+                raise DatasetError(
+                    f"dataset {name}: {key} = {ds.attrs.get(key)!r} differs from {names[0]}'s {first.attrs.get(key)!r}"
+                )
+    a = first.attrs
+    if len(chunk_list) != int(a["chunks"]):
+        raise DatasetError(f"got {len(chunk_list)} chunk datasets, but they were made as {a['chunks']} chunks")
+    pool = pool_members(evo, int(a["first_generation"]), int(a["stride"]))
+    nonempty = [ds for ds in chunk_list if ds.sizes["member"] > 0]
+    if not nonempty:
+        raise DatasetError("the chunk datasets hold no pool member")
+    merged = xr.concat(nonempty, dim="member", data_vars="minimal", coords="minimal", compat="override",
+                       join="outer", combine_attrs="drop_conflicts")
+    merged = merged.sortby("member")
+    expected = pool["member"].values
+    got = merged["member"].values
+    if len(got) != len(expected) or np.any(got != expected):
+        raise DatasetError(
+            f"the chunks cover pool members {got.tolist()[:10]}... but the pool from the evolution dataset has "
+            f"{len(expected)} members: re-run select-chunk on the current evolution dataset"
+        )
+    if np.any(merged["run"].values != pool["run"].values) or np.any(merged["generation"].values != pool["generation"].values):
+        raise DatasetError("the chunks' (run, generation) pairs do not match the current evolution dataset's pool")
+
+    mf = merged["mean_fitness"].values
+    if not np.all(np.isfinite(mf)):
+        raise DatasetError("a pool member has a non-finite mean fitness")
+    best = int(np.argmax(mf))  # first maximum: ties go to the earliest (run, generation)
+    chosen = pool.isel(member=best)
+    runs_all = evo["run"].values
+    pooled = np.isin(runs_all, pool.attrs["pooled_runs"])
+    fallback = bool(pool.attrs["fallback_used"])
+    seconds = np.array([ds.attrs.get("seconds_per_member", np.nan) for ds in chunk_list], dtype=np.float64)
+    sizes = np.array([ds.sizes["member"] for ds in chunk_list], dtype=np.float64)
+    ok = np.isfinite(seconds) & (sizes > 0)
+    spm = float(np.sum(seconds[ok] * sizes[ok]) / np.sum(sizes[ok])) if ok.any() else float("nan")
+    spt = spm / int(a["n_trials"])
+    rule = (
+        "fallback: no run reached F = 100; pool taken from the run(s) with the highest best fitness"
+        if fallback else "pool taken from the runs whose best genotype reached F = 100"
+    )
+    out = merged.assign(
+        chosen_genotype=("gene", np.asarray(chosen["genotype"].values, np.float64),
+                         {"long_name": "genotype of the chosen controller"}),
+        chosen_member=((), np.int64(best), {"long_name": "pool index of the chosen controller"}),
+        chosen_run=((), np.int64(chosen["run"].item()), {"long_name": "its evolutionary run (seed)"}),
+        chosen_generation=((), np.int64(chosen["generation"].item()), {"long_name": "its generation"}),
+        chosen_mean_fitness=((), float(mf[best])),
+        chosen_success_rate=((), float(merged["success_rate"].values[best])),
+        fallback_used=((), fallback, {"long_name": "True: no run reached F = 100, fallback rule used"}),
+        reached_F100=("evolution_run", np.asarray(evo["reached_F100"].values, bool)),
+        max_fitness=("evolution_run", np.asarray(evo["max_fitness"].values, np.float64)),
+        pooled=("evolution_run", pooled, {"long_name": "the run contributed to the pool"}),
+    )
+    out = out.assign_coords(evolution_run=("evolution_run", runs_all), gene=("gene", np.arange(pool.sizes["gene"])))
+    out.attrs = {
+        "fallback_used": int(fallback),
+        "selection_rule": rule,
+        "pooled_runs": np.asarray(pool.attrs["pooled_runs"], np.int64),
+        **{key: a[key] for key in SETTINGS},
+        "n_trials": int(a["n_trials"]),
+        "pool_size": int(pool.sizes["member"]),
+        "seconds_per_member": spm,
+        "seconds_per_trial": spt,
+        "paper_scale_estimate_core_hours": spt * PAPER_POOL * PAPER_TRIALS / 3600.0,
+        "paper_scale_estimate_note": (
+            f"{PAPER_POOL} pool members x {PAPER_TRIALS} trials at the measured seconds per trial, on one core "
+            "of the machine named in 'machine'; a batch of trials runs until its longest trial ends, so the "
+            "cost per trial depends little on the controller once some trials last the full 250 steps"
+        ),
+        "machine": str(a.get("machine", "")),
+    }
+    return out
+
+
+# -------------------------------------------------------------------- CLI
+
+
+def register(sub):
+    p = sub.add_parser("select-chunk", help="evaluate one chunk of the selection pool on the Theta_n trial set")
+    p.add_argument("--evolution", required=True, help="evolution.nc (combined runs)")
+    p.add_argument("--out", required=True, help="chunk dataset to write")
+    p.add_argument("--chunk", type=int, required=True, help="chunk index, 0-based")
+    p.add_argument("--chunks", type=int, required=True, help="number of chunks the pool is split into")
+    p.add_argument("--first-generation", type=int, default=5000)
+    p.add_argument("--stride", type=int, default=1)
+    p.add_argument("--theta-n", type=int, default=8)
+    p.add_argument("--trials-per-duplet", type=int, default=1000)
+    p.add_argument("--seed", type=int, default=1001)
+    p.add_argument("--noise-scale", type=float, default=1.0)
+    p.add_argument("--max-collisions", type=int, default=SECTION5_MAX_COLLISIONS,
+                   help="a trial ends at this many penalised collisions (section 5: 20)")
+    p.add_argument("--workflow-config", default=None, help="resolved workflow config, for provenance")
+    p.set_defaults(func=run_chunk)
+
+    m = sub.add_parser("select-merge", help="merge the selection chunks and choose the controller")
+    m.add_argument("--evolution", required=True, help="evolution.nc the chunks were made from")
+    m.add_argument("--out", required=True, help="selection.nc to write")
+    m.add_argument("--workflow-config", default=None)
+    m.add_argument("chunk_files", nargs="+", metavar="CHUNK", help="the chunk datasets")
+    m.set_defaults(func=run_merge)
+
+
+def _fail(args, message) -> int:
+    print(f"sbotlab {args.command}: error: {message}", file=sys.stderr)
+    return 1
+
+
+def run_chunk(args) -> int:
+    from .. import cli, io
+
+    if args.chunks < 1:
+        args._parser.error(f"--chunks must be >= 1, got {args.chunks}")
+    if not 0 <= args.chunk < args.chunks:
+        args._parser.error(f"--chunk must be in 0..{args.chunks - 1}, got {args.chunk}")
+    for name in ("stride", "theta_n", "trials_per_duplet", "max_collisions"):
+        if getattr(args, name) < 1:
+            args._parser.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+    out = cli.writable_output(args._parser, args.out)
+    config = cli.load_workflow_config(args.workflow_config)
+    try:
+        evo = check_evolution(open_dataset(args.evolution, required=EVOLUTION_VARS, load=False), args.evolution)
+        ds = chunk_dataset(evo, args.chunk, args.chunks, args.first_generation, args.stride, args.theta_n,
+                           args.trials_per_duplet, args.seed, args.noise_scale, args.max_collisions)
+    except (DatasetError, ValueError) as exc:
+        return _fail(args, exc)
+    io.write_dataset(ds, out, config=config, seed=args.seed)
+    n = ds.sizes["member"]
+    print(f"chunk {args.chunk}/{args.chunks}: {n} of {ds.attrs['pool_size']} pool members x {ds.attrs['n_trials']} "
+          f"trials in {ds.attrs['eval_seconds']:.1f} s ({ds.attrs['seconds_per_member']:.3f} s per member; "
+          f"{ds.attrs['machine']}); fallback_used={ds.attrs['fallback_used']}")
+    return 0
+
+
+def run_merge(args) -> int:
+    from .. import cli, io
+
+    out = cli.writable_output(args._parser, args.out)
+    config = cli.load_workflow_config(args.workflow_config)
+    try:
+        evo = check_evolution(open_dataset(args.evolution, required=EVOLUTION_VARS, load=False), args.evolution)
+        chunks = [open_dataset(p, required=CHUNK_VARS) for p in args.chunk_files]
+        ds = merge_chunks(evo, chunks, names=args.chunk_files)
+    except (DatasetError, ValueError) as exc:
+        return _fail(args, exc)
+    io.write_dataset(ds, out, config=config, seed=int(ds.attrs["seed"]))
+    print(
+        f"selection: {ds.attrs['selection_rule']}; pool of {ds.attrs['pool_size']} members from runs "
+        f"{np.atleast_1d(ds.attrs['pooled_runs']).tolist()}; chosen run {int(ds.chosen_run)} generation {int(ds.chosen_generation)} "
+        f"(mean F {float(ds.chosen_mean_fitness):.3f}, success rate {float(ds.chosen_success_rate):.3f}); "
+        f"{ds.attrs['seconds_per_member']:.3f} s per member, paper-scale estimate "
+        f"{ds.attrs['paper_scale_estimate_core_hours']:.0f} core-hours ({ds.attrs['machine']})"
+    )
+    return 0

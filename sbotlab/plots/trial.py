@@ -1,0 +1,240 @@
+"""One recorded trial drawn as snapshots (Fig. 3) and as an animated GIF.
+
+``snap`` is ``snapshots.nc`` (``sbotlab snapshots``): per-step recordings of
+the chosen controller, one trial per ``example`` ("success", "failure"),
+with the steps to show in ``phase_step``.  Robots are drawn to scale: the
+turret (11.6 cm), the heading, the gripper socket and the two claws, whose
+length grows as the gripper closes (claw length 2 cm x (1 - aperture)), as
+in the simulator; trajectories are drawn up to the shown step and penalised
+collisions are marked with a cross.
+
+* ``plot_snapshots(snap, example="success", config=None) -> Figure``
+* ``write_gif(snap, path, example="success", ...) -> Path`` (PillowWriter, atomic)
+
+When the requested kind of trial was not found among the recorded ones, the
+figure says so instead of showing something else under that name.
+"""
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import matplotlib.pyplot as plt
+from matplotlib import animation
+from matplotlib.patches import Circle, Polygon
+
+from .. import io
+from ..world import WorldParams
+from .common import PALETTE, scale_caption
+
+_W = WorldParams()
+ROBOT_COLORS = {"L": PALETTE[0], "R": PALETTE[1]}
+PANEL_TITLES = ("(a) initial configuration", "(b) starting phase", "(c) role allocation phase",
+                "(d) gripping phase", "(e) success (grip)")
+# A failed trial has no gripping phase: its panels are named by time only.
+FAILURE_TITLES = ("(a) initial configuration", "(b) a third of the trial", "(c) half of the trial",
+                  "(d) 2 s before the end", "(e) end of the trial (failure)")
+ROBOT_NAMES = {0: "s-bot L", 1: "s-bot R"}
+
+
+def examples(snap) -> list[str]:
+    """The kinds of trial present in a snapshots dataset."""
+    if "example" not in snap.coords or snap.sizes.get("trial", 0) == 0:
+        return []
+    return [str(e) for e in snap["example"].values]
+
+
+def _trial(snap, example):
+    names = examples(snap)
+    if example not in names:
+        return None
+    return snap.isel(trial=names.index(example))
+
+
+def _outcome(tr) -> str:
+    g = int(tr["gripper"].item())
+    T = int(tr["end_step"].item())
+    if g >= 0:
+        return f"{ROBOT_NAMES[g]} grips at t = {T * _W.dt:.1f} s"
+    if int(tr["n_collisions"].item()) > 0 and T < _W.max_steps:
+        return f"failure: penalised collision at t = {T * _W.dt:.1f} s"
+    return f"failure: no grip within {_W.max_steps * _W.dt:.0f} s"
+
+
+def draw_robot(ax, xy, heading_deg, aperture, color, label=None, radius=_W.radius):
+    """Draw one s-bot: turret, heading line, socket and claws (claw length 2 cm x (1 - aperture))."""
+    x, y = float(xy[0]), float(xy[1])
+    h = np.radians(float(heading_deg))
+    fwd = np.array([np.cos(h), np.sin(h)])
+    side = np.array([-fwd[1], fwd[0]])
+    c = np.array([x, y])
+    ax.add_patch(Circle((x, y), radius, facecolor=(*color[:3], 0.25), edgecolor=color, linewidth=1.5, zorder=3))
+    ax.plot(*zip(c, c + 0.8 * radius * fwd), color=color, linewidth=1.5, zorder=4)
+    # gripper socket: a dark arc of +-gripper_half_width at the front
+    arc = np.linspace(-_W.gripper_half_width, _W.gripper_half_width, 12)
+    pts = c + radius * (np.cos(arc)[:, None] * fwd + np.sin(arc)[:, None] * side)
+    ax.plot(pts[:, 0], pts[:, 1], color="black", linewidth=2.5, zorder=4, solid_capstyle="butt")
+    reach = _W.claw_length * (1.0 - float(aperture))
+    x0 = radius * np.cos(_W.claw_base_angle)
+    lateral = radius * np.sin(_W.claw_base_angle)
+    for s in (-1.0, 1.0):
+        base_out = c + x0 * fwd + s * lateral * side
+        base_in = c + (x0 + 0.15) * fwd + s * (lateral - 0.9) * side
+        tip = c + (x0 + max(reach, 0.25)) * fwd + s * (lateral - 0.2) * side
+        ax.add_patch(Polygon([base_out, tip, base_in], closed=True, facecolor="black", edgecolor="black",
+                             linewidth=0.5, zorder=5))
+    if label:
+        ax.text(x, y, label, ha="center", va="center", fontsize=8, color="black", zorder=6, fontweight="bold")
+
+
+def _limits(tr, T):
+    pos = np.asarray(tr["pos"].values)[: T + 1].reshape(-1, 2)
+    lo = pos.min(axis=0) - _W.radius - 3
+    hi = pos.max(axis=0) + _W.radius + 3
+    centre, half = (lo + hi) / 2, max(hi - lo) / 2
+    return (centre[0] - half, centre[0] + half), (centre[1] - half, centre[1] + half)
+
+
+def draw_state(ax, tr, step, limits=None, title=None):
+    """Trajectories up to ``step``, collisions so far and both robots at ``step``."""
+    T = int(tr["end_step"].item())
+    step = int(min(step, T))
+    pos = np.asarray(tr["pos"].values)
+    heading = np.asarray(tr["heading"].values)
+    aperture = np.asarray(tr["aperture"].values)
+    for r, name in enumerate(("L", "R")):
+        ax.plot(pos[: step + 1, r, 0], pos[: step + 1, r, 1], color=ROBOT_COLORS[name], linewidth=1.0, alpha=0.8)
+        draw_robot(ax, pos[step, r], heading[step, r], aperture[step, r], ROBOT_COLORS[name], label=name)
+    hits = np.flatnonzero(np.asarray(tr["collision"].values)[: step + 1])
+    if len(hits):
+        mid = pos[hits].mean(axis=1)
+        ax.scatter(mid[:, 0], mid[:, 1], marker="x", color="crimson", s=40, zorder=7, linewidths=1.5)
+    (x0, x1), (y0, y1) = limits or _limits(tr, T)
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal")
+    ax.tick_params(labelsize=7)
+    ax.set_xlabel("x (cm)", fontsize=7)
+    ax.set_ylabel("y (cm)", fontsize=7, labelpad=0)
+    ap = " / ".join(f"{a:.1f}" for a in aperture[step])
+    label = f"t = {step * _W.dt:.1f} s, aperture L/R {ap}"
+    ax.set_title(f"{title}\n{label}" if title else label, fontsize=8, loc="left")
+
+
+def _message_figure(text, size=(8, 3)):
+    fig, ax = plt.subplots(figsize=size)
+    ax.axis("off")
+    ax.text(0.5, 0.5, text, ha="center", va="center", fontsize=11, wrap=True)
+    return fig
+
+
+def _missing_text(snap, example) -> str:
+    a = snap.attrs
+    return (f"No {'successful' if example == 'success' else 'failed'} trial among the "
+            f"{a.get('n_recorded', '?')} recorded trials of the chosen controller "
+            f"({a.get('n_recorded_success', '?')} succeeded)")
+
+
+def plot_snapshots(snap, example="success", config=None):
+    """Fig. 3: the trial of kind ``example`` at five steps (initial, starting, role allocation, gripping, grip).
+
+    The steps are fixed fractions of the trial (``phase_step``; see
+    ``sbotlab.analyses.posteval.snapshot_steps``), not detected phases.  If no
+    trial of that kind was recorded, the figure shows the other kind under a
+    title that says so, or only a message.
+    """
+    tr = _trial(snap, example)
+    heading = f"Fig. 3: snapshots of a {'successful' if example == 'success' else 'failed'} trial"
+    if tr is None:
+        other = "failure" if example == "success" else "success"
+        tr = _trial(snap, other)
+        if tr is None:
+            return _message_figure(_missing_text(snap, example) + ".")
+        heading = _missing_text(snap, example) + f"; showing a {'failed' if other == 'failure' else 'successful'} trial instead"
+        example = other
+    steps = np.asarray(tr["phase_step"].values, dtype=int)
+    T = int(tr["end_step"].item())
+    titles = list(PANEL_TITLES) if example == "success" else list(FAILURE_TITLES)
+    fig, axes = plt.subplots(1, len(steps), figsize=(3.1 * len(steps), 3.6))
+    limits = _limits(tr, T)
+    for ax, s, title in zip(axes, steps, titles):
+        draw_state(ax, tr, s, limits, title)
+    alpha, beta = float(tr["alpha"]), float(tr["beta"])
+    fig.suptitle(f"{heading}\n(alpha, beta) = ({alpha:.0f}, {beta:.0f}) deg, d = {float(tr['distance']):.1f} cm; "
+                 f"{_outcome(tr)}", fontsize=10)
+    note = "snapshot steps: 0, T/3, T/2, T - 2 s, T (fixed fractions of the trial of T steps); x: penalised collision"
+    cap = "\n".join(p for p in (scale_caption(config or {}), note) if p)
+    fig.tight_layout()
+    fig.text(0.01, -0.03, cap, ha="left", va="top", fontsize=8, color="0.3")
+    return fig
+
+
+def write_gif(snap, path, example="success", step_stride=4, fps=8, dpi=72):
+    """Animate the trial of kind ``example`` to ``path`` (GIF via PillowWriter), written atomically.
+
+    Without such a trial the GIF is a single frame saying so.
+    """
+    path = Path(path)
+    tr = _trial(snap, example)
+    if tr is None:
+        fig = _message_figure(_missing_text(snap, example) + ".", size=(5, 2.5))
+        frames = [0]
+        update = lambda i: ()  # noqa: E731
+    else:
+        T = int(tr["end_step"].item())
+        frames = list(range(0, T + 1, max(1, int(step_stride))))
+        if frames[-1] != T:
+            frames.append(T)
+        frames += [T] * int(fps)  # hold the last frame for a second (repeats are cheap to draw)
+        limits = _limits(tr, T)
+        fig, ax = plt.subplots(figsize=(4.5, 4.8))
+        kind = "successful" if example == "success" else "failed"
+        head = f"{kind} trial, (alpha, beta) = ({float(tr['alpha']):.0f}, {float(tr['beta']):.0f}) deg"
+
+        def update(step):
+            ax.clear()
+            draw_state(ax, tr, step, limits, head + ("\n" + _outcome(tr) if step >= T else ""))
+            return ()
+
+    anim = animation.FuncAnimation(fig, update, frames=frames, blit=False)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".tmp.gif", dir=path.parent)
+    os.close(fd)
+    tmp = Path(tmp)
+    try:
+        anim.save(tmp, writer=animation.PillowWriter(fps=fps), dpi=dpi)
+        io.commit_atomic(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    finally:
+        plt.close(fig)
+    return path
+
+
+SNAPSHOT_VARS = ("pos", "heading", "aperture", "collision", "gripper", "end_step", "n_collisions", "phase_step")
+
+
+def _gif_maker(example):
+    def make(inputs, out, config):
+        ds = io.open_dataset(inputs[0], required=SNAPSHOT_VARS)
+        return [write_gif(ds, out, example=example)]
+
+    return make
+
+
+def _register():
+    from .. import figures
+
+    figures.register_figure("fig3", figures.simple(plot_snapshots, SNAPSHOT_VARS),
+                            help="Fig. 3 snapshots of a successful trial from snapshots.nc")
+    figures.register_figure("fig3-failure", figures.simple(lambda ds, config=None: plot_snapshots(ds, "failure", config),
+                                                           SNAPSHOT_VARS),
+                            help="the same for a failed trial")
+    figures.register_figure("trial-gif-success", _gif_maker("success"), help="GIF of the successful trial")
+    figures.register_figure("trial-gif-failure", _gif_maker("failure"), help="GIF of the failed trial")
+
+
+_register()
