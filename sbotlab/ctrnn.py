@@ -123,3 +123,27 @@ def step(params: Params, y, inputs, dt: float = DT):
     y_next = y + dt * dydt
     outputs = sigmoid(_matvec(sigmoid(y_next + params.bias), params.w_out) + params.out_bias)
     return y_next, outputs
+
+
+def tau_to_gene(tau):
+    """Inverse of gene_to_tau for tau in [0.2, 20] s."""
+    t = np.asarray(tau, dtype=np.float64)
+    return np.log10(t / TAU_MIN) / TAU_DECADES * (2 * GENE_RANGE) - GENE_RANGE
+
+
+def encode(params: Params) -> np.ndarray:
+    """The genotype (263,) float32 that decodes to ``params`` (one network, no batch axes).
+
+    Handy for hand-built controllers in tests and demonstrations.
+    """
+    parts = []
+    for name, shape in LAYOUT:
+        value = np.asarray(getattr(params, name), dtype=np.float64)
+        if value.shape != shape:
+            raise ValueError(f"Params.{name} must have shape {shape}, got {value.shape}")
+        if name == "tau":
+            if np.any(value < TAU_MIN * (1 - 1e-6)) or np.any(value > TAU_MIN * 10**TAU_DECADES * (1 + 1e-6)):
+                raise ValueError(f"tau must lie in [{TAU_MIN}, {TAU_MIN * 10**TAU_DECADES}] s")
+            value = tau_to_gene(np.clip(value, TAU_MIN, TAU_MIN * 10**TAU_DECADES))
+        parts.append(value.reshape(-1))
+    return np.concatenate(parts).astype(np.float32)

@@ -123,13 +123,13 @@ def _split_keys(key_data):
     return pair[:, 0], pair[:, 1]
 
 
-def _step_keys(run_keys, t):
-    return jax.vmap(jax.random.fold_in, in_axes=(0, None))(run_keys, t)
-
-
 def _freeze(done, old, new):
     """Finished trials keep their final state (done has the batch shape, which trails)."""
     return jax.tree.map(lambda o, n: jnp.where(done, o, n), old, new)
+
+
+# State fields the per-trial results are computed from.
+_RESULT_STATE = ("pos", "t", "n_collisions", "n_contacts", "gripper", "gs_steps", "done")
 
 
 @jax.jit
@@ -142,8 +142,11 @@ def _run_rows(nets, row_genotype, alpha, beta, distance, keys, w):
 
     def body(carry):
         s, t = carry
-        new, _ = world.step(params, s, _step_keys(run_keys, t))
-        return _freeze(s.done, s, new), t + 1
+        new, _ = world.step(params, s, run_keys)
+        # Freeze only what the results read: a finished trial's other state
+        # (network, headings, gripper) may run on unseen.  Masking the whole
+        # state measured about 30 % slower.
+        return new._replace(**{k: jnp.where(s.done, getattr(s, k), getattr(new, k)) for k in _RESULT_STATE}), t + 1
 
     final, _ = jax.lax.while_loop(lambda c: ~jnp.all(c[0].done), body, (state, jnp.int32(0)))
     return (
@@ -256,7 +259,7 @@ def _record_rows(net, alpha, beta, distance, keys, w, max_steps):
     state = world.reset(params, reset_keys, alpha, beta, distance)
 
     def body(s, t):
-        new, info = world.step(params, s, _step_keys(run_keys, t))
+        new, info = world.step(params, s, run_keys)
         active = ~s.done
         new = _freeze(s.done, s, new)
         frame = (new.pos, new.head, new.aperture, new.y, info.inputs, info.outputs,

@@ -7,11 +7,35 @@ no noise) bitwise symmetric.
 """
 from __future__ import annotations
 
+import jax
 import jax.numpy as jnp
+import numpy as np
 
 N_SECTORS = 8
 SECTOR_WIDTH = 2.0 * jnp.pi / N_SECTORS
 TWO_PI = 2.0 * jnp.pi
+
+
+_TAN_PI_8 = 0.41421356237309503
+
+
+def atan2(y, x):
+    """arctan2(y, x) in [-pi, pi] from +, *, / and selects only (Cephes atanf polynomial).
+
+    XLA's CPU arctan2 is a scalar library call (about 27 ns per element here);
+    this vectorises, and is within 3e-7 rad of the exact value.
+    """
+    ax, ay = jnp.abs(x), jnp.abs(y)
+    hi, lo = jnp.maximum(ax, ay), jnp.minimum(ax, ay)
+    a = jnp.where(hi > 0, lo / jnp.where(hi > 0, hi, 1.0), 0.0)  # in [0, 1]
+    reduce = a > _TAN_PI_8
+    t = jnp.where(reduce, (a - 1.0) / (a + 1.0), a)  # |t| <= tan(pi / 8)
+    z = t * t
+    poly = (((8.05374449538e-2 * z - 1.38776856032e-1) * z + 1.99777106478e-1) * z - 3.33329491539e-1) * z * t + t
+    r = jnp.where(reduce, poly + np.float32(np.pi / 4), poly)
+    r = jnp.where(ay > ax, np.float32(np.pi / 2) - r, r)
+    r = jnp.where(x < 0, np.float32(np.pi) - r, r)
+    return jnp.where(y < 0, -r, r)
 
 
 def relative(pos, head):
@@ -25,8 +49,10 @@ def relative(pos, head):
     forward = head[:, 0] * rel[:, 0] + head[:, 1] * rel[:, 1]
     left = head[:, 0] * rel[:, 1] - head[:, 1] * rel[:, 0]
     distance = jnp.sqrt(rel[:, 0] * rel[:, 0] + rel[:, 1] * rel[:, 1])
-    bearing = jnp.arctan2(left, forward)
-    return forward, left, distance, bearing
+    bearing = atan2(left, forward)
+    # Materialise once: XLA would otherwise fuse (recompute) this chain into
+    # every consumer of the geometry.
+    return jax.lax.optimization_barrier((forward, left, distance, bearing))
 
 
 def camera(distance, bearing, radius, camera_range, dist_noise, angle_noise):
@@ -46,15 +72,20 @@ def camera(distance, bearing, radius, camera_range, dist_noise, angle_noise):
     seen = d_blob <= camera_range
     reading = jnp.where(seen, jnp.clip(1.0 - d_blob / camera_range, 0.0, 1.0), 0.0)
 
-    angle = jnp.mod(bearing + angle_noise, TWO_PI)
+    # Wrap into [0, 2 pi) with selects (jnp.mod is a slow call on the CPU);
+    # exact for angle noise below 180 degrees.
+    angle = bearing + angle_noise
+    angle = jnp.where(angle < 0, angle + TWO_PI, angle)
+    angle = jnp.where(angle >= TWO_PI, angle - TWO_PI, angle)
     position = angle / SECTOR_WIDTH
     sector = jnp.clip(jnp.floor(position), 0, N_SECTORS - 1).astype(jnp.int32)
     within = position - sector  # in [0, 1)
     lower_side = within < 0.5
     neighbour = jnp.where(lower_side, sector - 1, sector + 1) % N_SECTORS
     to_boundary = jnp.where(lower_side, within, 1.0 - within) * SECTOR_WIDTH
-    half_width = jnp.arcsin(jnp.clip(radius / jnp.maximum(distance, radius), 0.0, 1.0))
-    spills = to_boundary < half_width
+    # to_boundary < asin(R / d), the blob's half-width, written without asin
+    # (a slow scalar call): to_boundary <= 22.5 deg, where sin is monotonic.
+    spills = jnp.sin(to_boundary) * distance < radius
 
     # Arrays are (robot, *batch); the sector axis goes second.
     idx = jnp.arange(N_SECTORS).reshape((1, N_SECTORS) + (1,) * (sector.ndim - 1))

@@ -78,7 +78,7 @@ def test_evolution_stage_outputs(e2e_root):
 
 def test_same_result_whatever_cores(e2e_root, clone):
     """Run 1 evolved alone with --cores 1 equals run 1 from the --cores 2 DAG."""
-    snakemake(clone, "--cores", "1", "--config", "scale=test", "data/test/runs/run1.nc", timeout=600)
+    snakemake(clone, "data/test/runs/run1.nc", "--cores", "1", "--config", "scale=test", timeout=600)
     a = io.open_dataset(e2e_root / "data/test/runs/run1.nc")
     b = io.open_dataset(clone / "data/test/runs/run1.nc")
     for name in a.data_vars:
@@ -88,7 +88,7 @@ def test_same_result_whatever_cores(e2e_root, clone):
 def test_snakemake_resumes_a_killed_evolution_job(e2e_root, tmp_path):
     root = copy_worktree(tmp_path / "sbotlab")
     target = "data/test/runs/run2.nc"
-    cmd = ["--cores", "1", "--config", "scale=test", "evolution={checkpoint_every: 1}", target]
+    cmd = [target, "--cores", "1", "--config", "scale=test", "evolution={checkpoint_every: 1}"]
     import os
     import sys
 

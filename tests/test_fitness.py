@@ -1,0 +1,43 @@
+"""Fitness components (eqs. 4-7) at their edges."""
+import numpy as np
+import pytest
+
+from sbotlab import fitness
+
+
+def test_aggregation_edges():
+    A = fitness.aggregation(np.array([0.0, 11.6, 16.0, 32.0, 48.0]))
+    np.testing.assert_allclose(A, [1.0, 1.0, 1.0, 1 / (1 + np.pi / 4), 1 / (1 + np.arctan(2.0))])
+    assert fitness.aggregation(16.0 + 1e-9) < 1.0
+    assert np.all(np.diff(fitness.aggregation(np.linspace(16, 200, 50))) < 0)
+
+
+def test_collision_edges():
+    C = fitness.collision(np.array([0, 1, 4, 20, 21, 100]))
+    np.testing.assert_allclose(C, [1.0, 1 / 1.5, 1 / 2.5, 1 / (0.5 + np.sqrt(20)), 0.0, 0.0])
+
+
+def test_self_assembly_edges():
+    # Gripped: S = 100 whatever the GS history.
+    np.testing.assert_array_equal(fitness.self_assembly([True, True], [0, 250], [3, 250]), [100.0, 100.0])
+    S = fitness.self_assembly([False, False, False], [0, 125, 250], [250, 250, 250])
+    np.testing.assert_allclose(S, [1.0, 15.5, 30.0])
+    # T is the number of steps the trial ran, not 250.
+    np.testing.assert_allclose(fitness.self_assembly(False, 10, 20), 1 + 29 * 0.5)
+    with pytest.raises(ValueError, match="T"):
+        fitness.self_assembly(False, 0, 0)
+
+
+def test_trial_fitness_is_product_and_vectorised():
+    d = np.array([10.0, 32.0, 16.0, 40.0])
+    n = np.array([0, 1, 21, 0])
+    grip = np.array([True, False, True, False])
+    gs = np.array([0, 50, 10, 0])
+    T = np.array([120, 250, 80, 250])
+    F = fitness.trial_fitness(d, n, grip, gs, T)
+    assert F.shape == (4,)
+    expected = fitness.aggregation(d) * fitness.collision(n) * fitness.self_assembly(grip, gs, T)
+    np.testing.assert_allclose(F, expected)
+    assert F[0] == 100.0  # close, no collision, gripped: the maximum
+    assert F[2] == 0.0  # more than 20 collisions
+    np.testing.assert_allclose(F[1], 1 / (1 + np.pi / 4) / 1.5 * (1 + 29 * 50 / 250))
