@@ -20,6 +20,7 @@ COMMAND_MODULES = (
     "sbotlab.analyses.noise",
     "sbotlab.analyses.phases",
     "sbotlab.figures",
+    "sbotlab.book",
 )
 
 

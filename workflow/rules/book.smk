@@ -1,1 +1,99 @@
-# Stage 'book': rules to come.
+# Stage 'book': the Jupyter Book, the DAG's last stage.
+#
+# Every page of book/_toc.yml that is a MyST notebook (jupytext front matter)
+# is executed by `book_notebook`, a wildcard rule: a notebook's inputs are the
+# files its front matter lists under `sbotlab: datasets:` (in data/<scale>/)
+# and `sbotlab: figures:` (in figures/<scale>/), so a changed dataset
+# re-executes exactly the chapters that read it.  Adding a chapter needs no
+# change here: drop book/<name>.md in, list it in book/_toc.yml.
+# `book` then builds the HTML with execution off and warnings as errors, from
+# book/ and the executed notebooks in book/_executed/<scale>/ (the defaults of
+# `python -m sbotlab.book build`).
+import importlib.util as _ilu
+import sys as _sys
+
+# book.py's source helpers use only the standard library and yaml; loading the
+# file directly keeps JAX (imported by the sbotlab package) out of DAG parsing.
+_spec = _ilu.spec_from_file_location("_sbotlab_book", "sbotlab/book.py")
+_book = _ilu.module_from_spec(_spec)
+_sys.modules[_spec.name] = _book
+_spec.loader.exec_module(_book)
+
+BOOK_SRC = "book"
+BOOK_PAGES = _book.chapters(BOOK_SRC)  # {page: is_notebook}, in _toc.yml order
+BOOK_EXECUTED = f"{BOOK_SRC}/_executed/{SCALE}"
+BOOK_HTML = f"{BOOK_SRC}/_build/{SCALE}/html"
+
+
+rule book_engine_speed:
+    output:
+        f"{DATA}/engine_speed.json",
+    log:
+        f"{LOGS}/book/engine_speed.log",
+    benchmark:
+        f"{BENCH}/book/engine_speed.tsv"
+    params:
+        python=PY,
+        # the evolution's batch (100 genotypes x 40 trials); a small one at the test scale
+        size="--genotypes 4 --trials 8 --repeats 1" if SCALE == "test" else "--genotypes 100 --trials 40 --repeats 5",
+    threads: 1
+    conda:
+        conda_env
+    resources:
+        runtime=10,
+        mem_mb=2000,
+    shell:
+        "{params.python} -m sbotlab.bench --json {params.size} > {output}.tmp 2> {log} && mv {output}.tmp {output}"
+
+
+rule book_notebook:
+    input:
+        notebook=f"{BOOK_SRC}/{{chapter}}.md",
+        data=lambda wc: _book.notebook_inputs(f"{BOOK_SRC}/{wc.chapter}.md", DATA, FIGURES),
+    output:
+        f"{BOOK_EXECUTED}/{{chapter}}.ipynb",
+    log:
+        f"{LOGS}/book/{{chapter}}.log",
+    benchmark:
+        f"{BENCH}/book/{{chapter}}.tsv"
+    params:
+        python=PY,
+        scale=SCALE,
+    wildcard_constraints:
+        chapter=r"[A-Za-z0-9][A-Za-z0-9_\-]*",
+    threads: 1
+    conda:
+        conda_env
+    resources:
+        runtime=30,
+        mem_mb=4000,
+    shell:
+        "{params.python} -m sbotlab.book execute {input.notebook} {output} --scale {params.scale} > {log} 2>&1"
+
+
+rule book:
+    input:
+        config=f"{BOOK_SRC}/_config.yml",
+        toc=f"{BOOK_SRC}/_toc.yml",
+        notebooks=[f"{BOOK_EXECUTED}/{page}.ipynb" for page, notebook in BOOK_PAGES.items() if notebook],
+        pages=[f"{BOOK_SRC}/{page}.md" for page, notebook in BOOK_PAGES.items() if not notebook],
+    output:
+        directory(BOOK_HTML),
+    log:
+        f"{LOGS}/book/build.log",
+    benchmark:
+        f"{BENCH}/book/build.tsv"
+    params:
+        python=PY,
+        scale=SCALE,
+    threads: 1
+    conda:
+        conda_env
+    resources:
+        runtime=20,
+        mem_mb=4000,
+    shell:
+        "{params.python} -m sbotlab.book build --scale {params.scale} --out {output} > {log} 2>&1"
+
+
+ALL_TARGETS.append(BOOK_HTML)

@@ -1,0 +1,17 @@
+# Table of contents.  Every file listed here that is a MyST notebook (jupytext
+# front matter) is executed by the workflow before the book is built; see
+# the chapter "Extending" for how to add one.
+format: jb-book
+root: overview
+chapters:
+  - file: model
+    sections:
+      - file: reconstruction
+  - file: evolution
+  - file: selection
+  - file: posteval
+  - file: trial
+  - file: noise
+  - file: dynamics
+  - file: performance
+  - file: extending

@@ -1,0 +1,654 @@
+"""The Jupyter Book: executing its notebooks, building its HTML, and helpers the notebooks share.
+
+Chapters are MyST-markdown notebooks in ``book/`` (jupytext front matter).
+A notebook's front matter may list the datasets it reads, relative to
+``data/<scale>/``::
+
+    sbotlab:
+      datasets: [evolution.nc, posteval.nc]
+
+The workflow turns that list into the inputs of the notebook's job, so a
+changed dataset re-executes exactly the chapters that read it.
+
+Command line (used by ``workflow/rules/book.smk``)::
+
+    python -m sbotlab.book execute book/evolution.md book/_executed/quick/evolution.ipynb --scale quick
+    python -m sbotlab.book build --scale quick --out book/_build/quick/html
+    python -m sbotlab.book digest data/quick/*.nc     # content digests, to compare two runs
+
+``execute`` fails (exit 1) if any cell raises; ``build`` runs ``jupyter-book
+build`` with execution off and warnings as errors, then refuses HTML that
+holds an error output or a traceback.
+"""
+from __future__ import annotations
+
+import argparse
+import html
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+BOOK_DIR = "book"
+SCALE_ENV = "SBOTLAB_SCALE"
+ROOT_ENV = "SBOTLAB_ROOT"
+CELL_TIMEOUT_S = 1800
+# Text that must never appear in a built page.
+ERROR_MARKERS = (
+    "Traceback (most recent call last)",
+    'class="output traceback',
+    'class="output error',
+    "cell_output error",
+    "CellExecutionError",
+)
+
+
+# --------------------------------------------------------------------------- sources
+
+
+def front_matter(path) -> dict:
+    """The YAML front matter of a markdown file ({} when it has none)."""
+    text = Path(path).read_text(encoding="utf-8")
+    if not text.startswith("---"):
+        return {}
+    end = re.search(r"^---\s*$", text[3:], flags=re.MULTILINE)
+    if end is None:
+        return {}
+    meta = yaml.safe_load(text[3 : 3 + end.start()]) or {}
+    return meta if isinstance(meta, dict) else {}
+
+
+def is_notebook(path) -> bool:
+    """True for a MyST-markdown notebook (jupytext front matter with a kernelspec)."""
+    meta = front_matter(path)
+    fmt = (meta.get("jupytext") or {}).get("text_representation", {}).get("format_name")
+    return fmt == "myst" and bool(meta.get("kernelspec"))
+
+
+def _declared(path, key: str) -> list[str]:
+    meta = front_matter(path).get("sbotlab") or {}
+    names = meta.get(key) or []
+    if isinstance(names, str):
+        names = [names]
+    bad = [n for n in names if not isinstance(n, str) or n.startswith("/") or ".." in Path(n).parts]
+    if bad:
+        raise ValueError(f"{path}: sbotlab.{key} must be relative paths without '..', got {bad}")
+    return list(names)
+
+
+def notebook_datasets(path) -> list[str]:
+    """The datasets (relative to ``data/<scale>/``) a notebook declares in its front matter."""
+    return _declared(path, "datasets")
+
+
+def notebook_figures(path) -> list[str]:
+    """The figure files (relative to ``figures/<scale>/``) a notebook declares in its front matter."""
+    return _declared(path, "figures")
+
+
+def notebook_inputs(source, data_dir, figures_dir) -> list[str]:
+    """The files a notebook's job needs: its declared datasets and figures, as workflow paths."""
+    return [f"{data_dir}/{name}" for name in notebook_datasets(source)] + [
+        f"{figures_dir}/{name}" for name in notebook_figures(source)
+    ]
+
+
+def toc_files(toc_path) -> list[str]:
+    """Every file named in a Jupyter Book ``_toc.yml``, in reading order, without extensions."""
+    toc = yaml.safe_load(Path(toc_path).read_text(encoding="utf-8")) or {}
+    out: list[str] = []
+
+    def strip(name):
+        name = str(name)
+        return name[: -len(Path(name).suffix)] if Path(name).suffix in (".md", ".ipynb") else name
+
+    def walk(node):
+        if isinstance(node, dict):
+            for key in ("root", "file"):
+                if key in node:
+                    out.append(strip(node[key]))
+            for key in ("parts", "chapters", "sections"):
+                for child in node.get(key) or ():
+                    walk(child)
+        elif isinstance(node, list):
+            for child in node:
+                walk(child)
+
+    walk(toc)
+    seen, unique = set(), []
+    for name in out:
+        if name not in seen:
+            seen.add(name)
+            unique.append(name)
+    return unique
+
+
+def chapters(book_dir=BOOK_DIR) -> dict[str, bool]:
+    """{name: is_notebook} for every page of the table of contents."""
+    book_dir = Path(book_dir)
+    pages = {}
+    for name in toc_files(book_dir / "_toc.yml"):
+        src = book_dir / f"{name}.md"
+        if not src.exists():
+            raise FileNotFoundError(f"{book_dir / '_toc.yml'} lists {name!r} but {src} does not exist")
+        pages[name] = is_notebook(src)
+    return pages
+
+
+# --------------------------------------------------------------------------- execution
+
+
+def execute(source, output, scale: str, root=".", timeout: int = CELL_TIMEOUT_S, log=sys.stderr) -> Path:
+    """Execute MyST notebook ``source`` with the working directory at ``root``; write ``output`` (.ipynb).
+
+    The kernel sees ``SBOTLAB_SCALE`` and ``SBOTLAB_ROOT``.  A raising cell
+    raises here (nothing is written).  Text the cells print to stderr
+    (warnings) goes to ``log`` instead of into the book.
+    """
+    import jupytext
+    import nbformat
+    from nbclient import NotebookClient
+
+    from . import io
+
+    source, output, root = Path(source), Path(output), Path(root).resolve()
+    if not is_notebook(source):
+        raise ValueError(f"{source} is not a MyST notebook (jupytext front matter with a kernelspec)")
+    nb = jupytext.read(source)
+    env = dict(os.environ)
+    env[SCALE_ENV] = scale
+    env[ROOT_ENV] = str(root)
+    env["PYTHONPATH"] = os.pathsep.join([str(root)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
+    env.setdefault("MPLBACKEND", "Agg")
+    client = NotebookClient(
+        nb, timeout=timeout, kernel_name="python3", allow_errors=False,
+        resources={"metadata": {"path": str(root)}},
+    )
+    client.execute(env=env)
+    for i, cell in enumerate(nb.cells):
+        if cell.cell_type != "code":
+            continue
+        kept = []
+        for out in cell.get("outputs", []):
+            if out.get("output_type") == "error":
+                raise RuntimeError(f"{source}: cell {i} produced an error output: {out.get('ename')}")
+            if out.get("output_type") == "stream" and out.get("name") == "stderr":
+                text = out.get("text", "")
+                if "Traceback (most recent call last)" in text:
+                    raise RuntimeError(f"{source}: cell {i} printed a traceback:\n{text}")
+                print(f"[{source.name} cell {i} stderr] {text}", file=log, end="" if text.endswith("\n") else "\n")
+                continue
+            kept.append(out)
+        cell["outputs"] = kept
+    nb.metadata.pop("jupytext", None)
+    io.write_bytes_atomic(nbformat.writes(nb).encode("utf-8"), output)
+    return output
+
+
+# --------------------------------------------------------------------------- build
+
+
+def _jupyter_book_cmd() -> list[str]:
+    exe = Path(sys.executable).parent / "jupyter-book"
+    return [str(exe)] if exe.exists() else ["jupyter-book"]
+
+
+def stage(book_dir, executed_dir, stage_dir, scale: str) -> Path:
+    """Assemble the sources of one scale's book: executed notebooks, plain pages, config, toc, assets."""
+    book_dir, executed_dir, stage_dir = Path(book_dir), Path(executed_dir), Path(stage_dir)
+    if stage_dir.exists():
+        shutil.rmtree(stage_dir)
+    stage_dir.mkdir(parents=True)
+    cfg = yaml.safe_load((book_dir / "_config.yml").read_text(encoding="utf-8")) or {}
+    cfg["title"] = f"{cfg.get('title', 'sbotlab')} (scale: {scale})"
+    cfg.setdefault("execute", {})["execute_notebooks"] = "off"
+    (stage_dir / "_config.yml").write_text(yaml.safe_dump(cfg, sort_keys=False), encoding="utf-8")
+    shutil.copy2(book_dir / "_toc.yml", stage_dir / "_toc.yml")
+    for name, notebook in chapters(book_dir).items():
+        target = stage_dir / name
+        target.parent.mkdir(parents=True, exist_ok=True)
+        if notebook:
+            executed = executed_dir / f"{name}.ipynb"
+            if not executed.exists():
+                raise FileNotFoundError(f"executed notebook missing: {executed} (run the workflow first)")
+            shutil.copy2(executed, target.with_suffix(".ipynb"))
+        else:
+            shutil.copy2(book_dir / f"{name}.md", target.with_suffix(".md"))
+    for extra in ("_static", "images"):
+        if (book_dir / extra).is_dir():
+            shutil.copytree(book_dir / extra, stage_dir / extra)
+    return stage_dir
+
+
+def find_errors(html_dir) -> list[str]:
+    """'page: marker' for every built page that holds an error output or a traceback."""
+    problems = []
+    for page in sorted(Path(html_dir).rglob("*.html")):
+        text = page.read_text(encoding="utf-8", errors="replace")
+        for marker in ERROR_MARKERS:
+            if marker in text:
+                problems.append(f"{page}: {marker}")
+    return problems
+
+
+def build(scale: str, out, book_dir=BOOK_DIR, executed_dir=None) -> Path:
+    """Build the HTML of one scale's book into ``out`` (a folder), replacing it only when complete."""
+    book_dir = Path(book_dir)
+    out = Path(out)
+    executed_dir = Path(executed_dir) if executed_dir else book_dir / "_executed" / scale
+    out.parent.mkdir(parents=True, exist_ok=True)
+    work = Path(tempfile.mkdtemp(prefix=".book.", dir=out.parent))
+    try:
+        src = stage(book_dir, executed_dir, work / "src", scale)
+        cmd = _jupyter_book_cmd() + ["build", str(src), "--path-output", str(work), "--builder", "html",
+                                     "--warningiserror", "--keep-going", "--all"]
+        print("+", " ".join(cmd), flush=True)
+        proc = subprocess.run(cmd, text=True, stdout=sys.stdout, stderr=sys.stderr)
+        if proc.returncode != 0:
+            raise RuntimeError(f"jupyter-book build failed with exit code {proc.returncode} (warnings are errors)")
+        built = work / "_build" / "html"
+        problems = find_errors(built)
+        if problems:
+            raise RuntimeError("the built book shows errors:\n" + "\n".join(problems))
+        if out.exists():
+            shutil.rmtree(out)
+        os.replace(built, out)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    return out
+
+
+# --------------------------------------------------------------------------- reproducibility
+
+# Attributes that legitimately differ between two runs of the same workflow.
+VOLATILE_ATTRS = ("created", "git_commit", "sbotlab_version")
+
+
+def dataset_digest(path) -> str:
+    """SHA-256 of a dataset's content: every variable's name, dtype, shape, values and attributes.
+
+    The volatile provenance attributes (creation time, commit, version) are
+    left out, so two runs of the same workflow on the same inputs give the
+    same digest exactly when their data are bitwise identical.
+    """
+    import hashlib
+
+    import numpy as np
+    import xarray as xr
+
+    h = hashlib.sha256()
+
+    def attrs(a):
+        return json.dumps({k: v for k, v in a.items() if k not in VOLATILE_ATTRS}, sort_keys=True, default=str)
+
+    with xr.open_dataset(path, engine="h5netcdf", decode_cf=False, decode_times=False) as ds:
+        h.update(attrs(ds.attrs).encode())
+        for name in sorted(map(str, ds.variables)):
+            var = ds.variables[name]
+            values = np.ascontiguousarray(var.values)
+            h.update(f"{name}|{var.dims}|{values.dtype.str}|{values.shape}|{attrs(var.attrs)}".encode())
+            if values.dtype.kind == "O":
+                h.update(json.dumps(values.tolist(), default=str).encode())
+            else:
+                h.update(values.tobytes())
+    return h.hexdigest()
+
+
+def rerun_posteval_sample(posteval_path, selection_path, n_trials: int = 48) -> dict:
+    """Re-run ``n_trials`` post-evaluation trials now and compare them bitwise with the dataset.
+
+    Trials are keyed by (seed, duplet, repeat), so a sample evaluated in a
+    batch of its own must reproduce the stored fitness, end step and gripper
+    to the last bit, provided the engine's code is the one that made the
+    dataset.  Returns counts, the largest fitness difference and the indices.
+    """
+    import numpy as np
+
+    from . import evaluate, orientations
+    from .analyses.posteval import chosen_genotype
+    from .io import open_dataset
+
+    pe = open_dataset(posteval_path, required=("fitness", "end_step", "gripper"))
+    sel = open_dataset(selection_path, required=("chosen_genotype",))
+    a = pe.attrs
+    trials = evaluate.make_trials(int(a["seed"]), orientations.duplets(int(a["theta_n"])), int(a["trials_per_duplet"]))
+    idx = np.unique(np.linspace(0, len(trials) - 1, min(int(n_trials), len(trials))).astype(int))
+    sub = trials.subset(idx)
+    res = evaluate.evaluate(chosen_genotype(sel), sub, noise_scale=float(a.get("noise_scale", 1.0)),
+                            world_overrides={"max_collisions": int(a["max_collisions"])}).isel(genotype=0)
+    stored_f = pe.fitness.values[sub.duplet, sub.repeat]
+    same = (
+        (res.F.values == stored_f)
+        & (res.end_step.values == pe.end_step.values[sub.duplet, sub.repeat])
+        & (res.gripper.values == pe.gripper.values[sub.duplet, sub.repeat])
+    )
+    return {
+        "n": int(len(idx)),
+        "identical": int(same.sum()),
+        "max_abs_fitness_difference": float(np.max(np.abs(res.F.values - stored_f))) if len(idx) else 0.0,
+    }
+
+
+def digests(paths) -> dict[str, str]:
+    """{path: dataset_digest(path)} for each path, sorted by path."""
+    return {str(p): dataset_digest(p) for p in sorted(map(str, paths))}
+
+
+def benchmark_table(bench_dir):
+    """Every Snakemake benchmark TSV under ``bench_dir`` as one DataFrame (job = path without .tsv)."""
+    import pandas as pd
+
+    bench_dir = Path(bench_dir)
+    frames = []
+    for tsv in sorted(bench_dir.rglob("*.tsv")):
+        try:
+            df = pd.read_csv(tsv, sep="\t")
+        except (OSError, ValueError, pd.errors.EmptyDataError):
+            continue
+        if df.empty:
+            continue
+        df.insert(0, "job", str(tsv.relative_to(bench_dir).with_suffix("")))
+        df.insert(1, "stage", tsv.relative_to(bench_dir).parts[0].removesuffix(".tsv"))
+        frames.append(df)
+    if not frames:
+        return pd.DataFrame(columns=["job", "stage", "s", "max_rss", "cpu_time"])
+    return pd.concat(frames, ignore_index=True)
+
+
+# --------------------------------------------------------------------------- helpers for notebooks
+
+
+def find_root(start=None) -> Path:
+    """The project root: $SBOTLAB_ROOT, else the first folder upwards holding a Snakefile."""
+    if os.environ.get(ROOT_ENV):
+        return Path(os.environ[ROOT_ENV])
+    here = Path(start or Path.cwd()).resolve()
+    for folder in (here, *here.parents):
+        if (folder / "Snakefile").exists():
+            return folder
+    return here
+
+
+def current_scale(root=None) -> str:
+    """$SBOTLAB_SCALE (set by the workflow), else the ``scale`` of config/config.yaml."""
+    if os.environ.get(SCALE_ENV):
+        return os.environ[SCALE_ENV]
+    cfg = Path(root or find_root()) / "config" / "config.yaml"
+    if cfg.exists():
+        return (yaml.safe_load(cfg.read_text()) or {}).get("scale", "quick")
+    return "quick"
+
+
+@dataclass
+class Context:
+    """Where this build's datasets, figures and benchmarks live."""
+
+    root: Path
+    scale: str
+    config: dict = field(default_factory=dict)
+
+    @property
+    def data(self) -> Path:
+        return self.root / "data" / self.scale
+
+    @property
+    def figures(self) -> Path:
+        return self.root / "figures" / self.scale
+
+    @property
+    def benchmarks(self) -> Path:
+        return self.root / "benchmarks" / self.scale
+
+    def open(self, name, required=()):
+        """Open ``data/<scale>/<name>`` with :func:`sbotlab.io.open_dataset` (loud on missing files)."""
+        from . import io
+
+        return io.open_dataset(self.data / name, required=required)
+
+    def caption(self, ds=None) -> str:
+        """The scale line for a figure caption, from the dataset's own config when given."""
+        from .io import dataset_config
+        from .plots.common import scale_caption
+
+        cfg = dataset_config(ds) if ds is not None else {}
+        return scale_caption(cfg or self.config)
+
+
+def context(root=None, scale=None) -> Context:
+    """The context of the build a notebook runs in (its scale's resolved config from data/<scale>/config.json)."""
+    root = Path(root) if root else find_root()
+    scale = scale or current_scale(root)
+    cfg_path = root / "data" / scale / "config.json"
+    cfg = json.loads(cfg_path.read_text()) if cfg_path.exists() else {}
+    return Context(root=root, scale=scale, config=cfg)
+
+
+def _fmt(value) -> str:
+    if value is None:
+        return "–"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        if value != value:
+            return "n/a"
+        return f"{value:.3g}" if abs(value) < 1000 else f"{value:,.0f}"
+    if isinstance(value, int):
+        return f"{value:,}"
+    return str(value)
+
+
+class ComparisonTable:
+    """'| quantity | paper | this build | within reason? |' rows, rendered as HTML or markdown."""
+
+    HEADER = ("quantity", "paper", "this build", "within reason?")
+
+    def __init__(self, rows):
+        self.rows = []
+        for row in rows:
+            if isinstance(row, dict):
+                row = (row["quantity"], row["paper"], row["build"], row["judgment"])
+            if len(row) != 4:
+                raise ValueError(f"a comparison row has 4 entries (quantity, paper, this build, judgment), got {row!r}")
+            self.rows.append(tuple(_fmt(v) for v in row))
+
+    def to_markdown(self) -> str:
+        esc = lambda s: s.replace("|", "\\|").replace("\n", " ")
+        lines = ["| " + " | ".join(self.HEADER) + " |", "|---|---|---|---|"]
+        lines += ["| " + " | ".join(esc(c) for c in row) + " |" for row in self.rows]
+        return "\n".join(lines)
+
+    def _repr_markdown_(self) -> str:
+        return self.to_markdown()
+
+    def _repr_html_(self) -> str:
+        head = "".join(f"<th>{html.escape(h)}</th>" for h in self.HEADER)
+        body = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>" for row in self.rows)
+        return f'<table class="table sbotlab-comparison"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'
+
+    def __str__(self) -> str:
+        return self.to_markdown()
+
+
+def comparison_table(rows) -> ComparisonTable:
+    """A paper-versus-this-build table; each row is (quantity, paper, this build, judgment)."""
+    return ComparisonTable(rows)
+
+
+def binomial_consistent(k: int, n: int, p: float, level: float = 0.05) -> tuple[bool, float]:
+    """Is ``k`` of ``n`` plausible when each of the n succeeds with probability ``p``?
+
+    Returns (plausible, p_value) of a two-sided exact binomial test.
+    """
+    from scipy.stats import binomtest
+
+    if n <= 0:
+        return False, float("nan")
+    pval = float(binomtest(int(k), int(n), float(p)).pvalue)
+    return pval > level, pval
+
+
+def show_figure(fig, caption: str, scale_line: str = "") -> None:
+    """Display ``fig`` as a PNG with a caption that names the scale; closes the figure."""
+    import io as _io
+
+    import matplotlib.pyplot as plt
+    from IPython.display import Image, Markdown, display
+
+    buf = _io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    display(Image(data=buf.getvalue(), format="png"))
+    text = f"**Figure.** {caption.strip()}"
+    if scale_line:
+        text += f" *({scale_line})*"
+    display(Markdown(text))
+
+
+def show_saved(plot_fn, *args, caption: str, scale_line: str = "", **kwargs) -> None:
+    """Call a plotting function that saves its figure (``plot_fn(*args, path_png)``) and display the PNG.
+
+    For the workflow's figure functions that write ``figures/<scale>/`` files
+    themselves: the book calls the same function on a temporary path.
+    """
+    from IPython.display import Image, Markdown, display
+
+    with tempfile.TemporaryDirectory() as tmp:
+        png = Path(tmp) / "figure.png"
+        plot_fn(*args, png, **kwargs)
+        data = png.read_bytes()
+    display(Image(data=data, format="png"))
+    text = f"**Figure.** {caption.strip()}"
+    if scale_line:
+        text += f" *({scale_line})*"
+    display(Markdown(text))
+
+
+def show_gif(path, caption: str, scale_line: str = "") -> None:
+    """Display an animated GIF file with a caption."""
+    from IPython.display import Image, Markdown, display
+
+    display(Image(data=Path(path).read_bytes(), format="gif"))
+    text = f"**Animation.** {caption.strip()}"
+    if scale_line:
+        text += f" *({scale_line})*"
+    display(Markdown(text))
+
+
+def note(text: str) -> None:
+    """Display a markdown paragraph computed by a cell."""
+    from IPython.display import Markdown, display
+
+    display(Markdown(text))
+
+
+def scale_header(ctx: Context, ds=None) -> None:
+    """The line every chapter opens with: which scale this build ran at."""
+    note(f"**This build:** {ctx.caption(ds) or 'scale ' + repr(ctx.scale)}.")
+
+
+def controller(ctx: Context) -> dict:
+    """The chosen controller of this build (from ``selection.nc``): run, generation, fallback, mean fitness."""
+    sel = ctx.open("selection.nc", required=("chosen_run", "chosen_generation", "fallback_used"))
+    return {
+        "run": int(sel.chosen_run),
+        "generation": int(sel.chosen_generation),
+        "fallback": bool(sel.fallback_used),
+        "mean_fitness": float(sel.chosen_mean_fitness) if "chosen_mean_fitness" in sel else float("nan"),
+    }
+
+
+def controller_note(ctx: Context) -> dict:
+    """Display which controller a chapter studies; returns :func:`controller`'s dict."""
+    c = controller(ctx)
+    text = f"**Controller:** run {c['run']}, generation {c['generation']:,}"
+    if c["fallback"]:
+        text += (" — chosen by the fallback rule, because no run of this build reached F = 100: a weaker "
+                 "controller than the paper's, so differences from the paper are expected")
+    note(text + ".")
+    return c
+
+
+def qualify(verdict: str, weak_controller: bool) -> str:
+    """Add the reason to a negative judgment when the controller is the fallback one."""
+    if weak_controller and (verdict == "no" or verdict.startswith("no ")) and not verdict.startswith("no data"):
+        return verdict + " (fallback controller)"
+    return verdict
+
+
+# --------------------------------------------------------------------------- command line
+
+
+def _run_execute(args) -> int:
+    try:
+        execute(args.source, args.output, args.scale, root=args.root, timeout=args.timeout)
+    except Exception as exc:  # nbclient raises CellExecutionError with the cell's traceback
+        print(f"error: executing {args.source} failed:\n{exc}", file=sys.stderr)
+        return 1
+    print(f"wrote {args.output}")
+    return 0
+
+
+def _run_build(args) -> int:
+    try:
+        out = build(args.scale, args.out, book_dir=args.book, executed_dir=args.executed)
+    except Exception as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    print(f"wrote {out}")
+    return 0
+
+
+def _run_digest(args) -> int:
+    for path, digest in digests(args.datasets).items():
+        print(f"{digest}  {path}")
+    return 0
+
+
+def _add_arguments(execute_p, build_p):
+    execute_p.add_argument("source", help="MyST notebook (book/<name>.md)")
+    execute_p.add_argument("output", help="executed notebook to write (.ipynb)")
+    execute_p.add_argument("--scale", required=True)
+    execute_p.add_argument("--root", default=".", help="working directory of the kernel (project root)")
+    execute_p.add_argument("--timeout", type=int, default=CELL_TIMEOUT_S, help="seconds per cell")
+    execute_p.set_defaults(func=_run_execute)
+    build_p.add_argument("--scale", required=True)
+    build_p.add_argument("--out", required=True, help="HTML folder to write (book/_build/<scale>/html)")
+    build_p.add_argument("--book", default=BOOK_DIR, help="book sources (default: book)")
+    build_p.add_argument("--executed", default=None, help="executed notebooks (default: book/_executed/<scale>)")
+    build_p.set_defaults(func=_run_build)
+
+
+def _add_digest(p):
+    p.add_argument("datasets", nargs="+")
+    p.set_defaults(func=_run_digest)
+
+
+def register(sub):
+    """``sbotlab book-execute``, ``sbotlab book-build`` and ``sbotlab digest``."""
+    _add_arguments(
+        sub.add_parser("book-execute", help="execute one book notebook"),
+        sub.add_parser("book-build", help="build the book's HTML (execution off, warnings as errors)"),
+    )
+    _add_digest(sub.add_parser("digest", help="content digests of datasets (compare two runs bitwise)"))
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m sbotlab.book", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", metavar="command")
+    sub.required = True
+    _add_arguments(sub.add_parser("execute", help="execute one book notebook"),
+                   sub.add_parser("build", help="build the book's HTML"))
+    _add_digest(sub.add_parser("digest", help="content digests of datasets (compare two runs bitwise)"))
+    args = parser.parse_args(argv)
+    return int(args.func(args) or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
