@@ -85,6 +85,18 @@ def test_same_result_whatever_cores(e2e_root, clone):
         np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
 
 
+def _descendants(pid: int) -> list[int]:
+    """All live descendants of ``pid`` (never processes of other runs on the machine)."""
+    found, frontier = [], [pid]
+    while frontier:
+        parent = frontier.pop()
+        out = subprocess.run(["pgrep", "-P", str(parent)], capture_output=True, text=True).stdout.split()
+        kids = [int(k) for k in out]
+        found += kids
+        frontier += kids
+    return found
+
+
 def test_snakemake_resumes_a_killed_evolution_job(e2e_root, tmp_path):
     root = copy_worktree(tmp_path / "sbotlab")
     target = "data/test/runs/run2.nc"
@@ -99,10 +111,11 @@ def test_snakemake_resumes_a_killed_evolution_job(e2e_root, tmp_path):
     while not ckpt.exists() and time.time() < deadline:
         time.sleep(0.2)
     assert ckpt.exists(), "no checkpoint appeared"
-    # Kill the evolution job itself (the child of snakemake), as a cluster would.
-    children = subprocess.run(["pgrep", "-f", "sbotlab evolve --seed 2"], capture_output=True, text=True).stdout.split()
-    for pid in children:
-        os.kill(int(pid), signal.SIGKILL)
+    # Kill the evolution job itself (a descendant of this snakemake), as a cluster would.
+    victims = [pid for pid in _descendants(proc.pid) if b"evolve" in Path(f"/proc/{pid}/cmdline").read_bytes()]
+    assert victims, "the evolution job was not found among snakemake's processes"
+    for pid in victims:
+        os.kill(pid, signal.SIGKILL)
     proc.wait(timeout=120)
     assert not (root / target).exists()
     snakemake(root, *cmd, timeout=600)
