@@ -135,6 +135,8 @@ def main(argv=None) -> int:
     for name in ("genotypes", "trials", "repeats"):
         if getattr(args, name) < 1:
             p.error(f"--{name} must be a positive integer, got {getattr(args, name)}")
+    if not (np.isfinite(args.noise_scale) and args.noise_scale >= 0):
+        p.error(f"--noise-scale must be a finite number >= 0, got {args.noise_scale}")
     r = run(args.genotypes, args.trials, args.repeats, args.seed, args.noise_scale)
     if args.json:
         print(json.dumps(r))

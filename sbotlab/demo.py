@@ -15,8 +15,11 @@ def register(sub):
 def run(args):
     from . import ctrnn, evaluate
 
+    try:
+        trials = evaluate.make_trials(args.seed, np.radians([[args.alpha, args.beta]]), 1)
+    except ValueError as exc:
+        args._parser.error(str(exc))
     genotype = np.random.default_rng(args.seed).uniform(-ctrnn.GENE_RANGE, ctrnn.GENE_RANGE, ctrnn.GENOTYPE_LENGTH)
-    trials = evaluate.make_trials(args.seed, np.radians([[args.alpha, args.beta]]), 1)
     ds = evaluate.evaluate(genotype, trials)
     rec = ds.isel(genotype=0, trial=0)
     for name in ("F", "A", "C", "S", "d_rr", "n_collisions", "gripped", "gripper", "end_step", "gs_steps"):

@@ -26,9 +26,7 @@ MAX_CHUNK = 4096  # rows per compiled batch; a multiple of PAD_MULTIPLE
 DISTANCE_RANGE = (25.0, 30.0)
 
 
-class Trials(NamedTuple):
-    """Trial conditions, one entry per trial (NumPy arrays)."""
-
+class _TrialFields(NamedTuple):
     alpha: np.ndarray  # (N,) rad, s-bot L
     beta: np.ndarray  # (N,) rad, s-bot R
     distance: np.ndarray  # (N,) cm, centre to centre
@@ -36,8 +34,26 @@ class Trials(NamedTuple):
     duplet: np.ndarray  # (N,) index into the duplet set used to build the trials
     repeat: np.ndarray  # (N,) repeat number within the duplet
 
+
+class Trials(_TrialFields):
+    """Trial conditions, one entry per trial (NumPy arrays); ``len()`` is the number of trials."""
+
+    __slots__ = ()
+
     def __len__(self) -> int:
         return int(np.shape(self.alpha)[0])
+
+    # namedtuple's own _make / _replace check len() against the field count,
+    # which the trial count above would break.
+    @classmethod
+    def _make(cls, iterable) -> "Trials":
+        return cls(*iterable)
+
+    def _replace(self, **fields) -> "Trials":
+        unknown = set(fields) - set(self._fields)
+        if unknown:
+            raise ValueError(f"Trials has no field(s) {', '.join(sorted(unknown))}")
+        return Trials(*(fields.get(name, value) for name, value in zip(self._fields, tuple.__iter__(self))))
 
     def subset(self, index) -> "Trials":
         return Trials(*(np.asarray(a)[index] for a in self))
@@ -75,6 +91,8 @@ def make_trials(
     """
     seed = _validate_seed(seed)
     d = orientations.validate_duplets(duplets)
+    if len(d) == 0:
+        raise ValueError("duplets must hold at least one (alpha, beta) pair, got none")
     if int(repeats) != repeats or repeats < 1:
         raise ValueError(f"repeats must be a positive integer, got {repeats!r}")
     lo, hi = map(float, distance_range)
@@ -82,7 +100,9 @@ def make_trials(
         raise ValueError(f"distance_range must satisfy 0 < low <= high, got {distance_range!r}")
     base = jax.random.key(seed)
     for s in stream:
-        base = jax.random.fold_in(base, _validate_seed(s))
+        if isinstance(s, bool) or int(s) != s or not 0 <= int(s) < 2**32:
+            raise ValueError(f"stream entries must be integers in [0, 2**32), got {s!r}")
+        base = jax.random.fold_in(base, int(s))
     keys, u = _trial_keys(base, int(repeats), jnp.arange(len(d)))
     keys = np.asarray(keys, dtype=np.uint32).reshape(-1, 2)
     u = np.asarray(u, dtype=np.float64).reshape(-1)
@@ -102,7 +122,17 @@ def world_params(noise_scale: float = 1.0, **overrides) -> world.WorldParams:
     ns = float(noise_scale)
     if not np.isfinite(ns) or ns < 0:
         raise ValueError(f"noise_scale must be a finite number >= 0, got {noise_scale!r}")
+    unknown = sorted(set(overrides) - set(world.WorldParams._fields))
+    if unknown:
+        raise ValueError(f"world_overrides names unknown WorldParams field(s): {', '.join(unknown)}")
     return world.WorldParams(noise_scale=ns, **overrides)
+
+
+def _world(noise_scale, world_overrides) -> world.WorldParams:
+    overrides = dict(world_overrides or {})
+    if "noise_scale" in overrides:
+        raise ValueError("give noise_scale as its own argument, not in world_overrides")
+    return world_params(noise_scale, **overrides)
 
 
 def _validate_trials(trials: Trials) -> Trials:
@@ -110,6 +140,12 @@ def _validate_trials(trials: Trials) -> Trials:
         raise ValueError(f"trials must be a sbotlab.evaluate.Trials, got {type(trials).__name__}")
     if len(trials) == 0:
         raise ValueError("a batch needs at least one trial, got zero trials")
+    n = len(trials)
+    for name in trials._fields:
+        shape = np.shape(getattr(trials, name))
+        want = (n, 2) if name == "key" else (n,)
+        if shape != want:
+            raise ValueError(f"Trials.{name} must have shape {want} for {n} trials, got {shape}")
     orientations.validate_duplets(np.stack([trials.alpha, trials.beta], axis=1))
     if np.any(~np.isfinite(trials.distance)) or np.any(np.asarray(trials.distance) <= 0):
         raise ValueError("trial distances must be finite and positive")
@@ -180,8 +216,10 @@ RESULT_FIELDS = ("d_rr", "n_collisions", "n_contacts", "gripper", "end_step", "g
 def run_trials(genotypes, trials: Trials, noise_scale: float = 1.0, world_overrides=None) -> dict:
     """Raw per-trial results, arrays of shape (G, N), without fitness."""
     g = ctrnn.validate_genotypes(genotypes)
+    if g.shape[0] == 0:
+        raise ValueError("a batch needs at least one genotype, got zero genotypes")
     trials = _validate_trials(trials)
-    w = world_params(noise_scale, **(world_overrides or {}))
+    w = _world(noise_scale, world_overrides)
     nets = ctrnn.decode(jnp.asarray(g))
     G, N = g.shape[0], len(trials)
     row_g = np.repeat(np.arange(G, dtype=np.int32), N)
@@ -213,17 +251,17 @@ def evaluate(genotypes, trials: Trials, noise_scale: float = 1.0, world_override
     dims = ("genotype", "trial")
     ds = xr.Dataset(
         {
-            "F": (dims, A * C * S, {"long_name": "trial fitness F = A C S (eq. 4)"}),
-            "A": (dims, A, {"long_name": "aggregation component (eq. 5)"}),
-            "C": (dims, C, {"long_name": "collision component (eq. 6)"}),
-            "S": (dims, S, {"long_name": "self-assembly component (eq. 7)"}),
+            "F": (dims, A * C * S, {"units": "1", "long_name": "trial fitness F = A C S (eq. 4)"}),
+            "A": (dims, A, {"units": "1", "long_name": "aggregation component (eq. 5)"}),
+            "C": (dims, C, {"units": "1", "long_name": "collision component (eq. 6)"}),
+            "S": (dims, S, {"units": "1", "long_name": "self-assembly component (eq. 7)"}),
             "d_rr": (dims, raw["d_rr"].astype(np.float64), {"units": "cm", "long_name": "final centre distance"}),
-            "n_collisions": (dims, raw["n_collisions"].astype(np.int32), {"long_name": "penalised collisions"}),
-            "n_contacts": (dims, raw["n_contacts"].astype(np.int32), {"long_name": "accepted grasping contacts"}),
+            "n_collisions": (dims, raw["n_collisions"].astype(np.int32), {"units": "1", "long_name": "penalised collisions"}),
+            "n_contacts": (dims, raw["n_contacts"].astype(np.int32), {"units": "1", "long_name": "accepted grasping contacts"}),
             "gripped": (dims, gripped, {"long_name": "a grip was achieved"}),
             "gripper": (dims, raw["gripper"].astype(np.int8), {"long_name": "gripping robot: 0 L, 1 R, -1 none"}),
-            "end_step": (dims, T.astype(np.int32), {"long_name": "steps the trial ran (T)"}),
-            "gs_steps": (dims, raw["gs_steps"].astype(np.int32), {"long_name": "steps with GS active (sum K(t))"}),
+            "end_step": (dims, T.astype(np.int32), {"units": "1", "long_name": "steps the trial ran (T)"}),
+            "gs_steps": (dims, raw["gs_steps"].astype(np.int32), {"units": "1", "long_name": "steps with GS active (sum K(t))"}),
         },
         coords=_trial_coords(trials),
         attrs={"noise_scale": float(noise_scale)},
@@ -236,8 +274,8 @@ def _trial_coords(trials: Trials) -> dict:
         "alpha": ("trial", np.degrees(trials.alpha), {"units": "degree", "long_name": "orientation of s-bot L"}),
         "beta": ("trial", np.degrees(trials.beta), {"units": "degree", "long_name": "orientation of s-bot R"}),
         "distance": ("trial", np.asarray(trials.distance, np.float64), {"units": "cm", "long_name": "initial distance"}),
-        "duplet": ("trial", np.asarray(trials.duplet, np.int32)),
-        "repeat": ("trial", np.asarray(trials.repeat, np.int32)),
+        "duplet": ("trial", np.asarray(trials.duplet, np.int32), {"long_name": "index of the (alpha, beta) duplet"}),
+        "repeat": ("trial", np.asarray(trials.repeat, np.int32), {"long_name": "repeat number within the duplet"}),
     }
 
 
@@ -283,7 +321,7 @@ def record(genotype, trials: Trials, noise_scale: float = 1.0, world_overrides=N
     if g.shape[0] != 1:
         raise ValueError(f"record() takes one genotype, got {g.shape[0]}")
     trials = _validate_trials(trials)
-    w = world_params(noise_scale, **(world_overrides or {}))
+    w = _world(noise_scale, world_overrides)
     net = ctrnn.decode(jnp.asarray(g[0]))
     w_tree = jax.tree.map(lambda x: jnp.asarray(x, jnp.float32), w)
     N = len(trials)
@@ -308,22 +346,22 @@ def record(genotype, trials: Trials, noise_scale: float = 1.0, world_overrides=N
     pad_io = lambda a: np.concatenate([a, a[:, -1:]], axis=1)  # inputs/outputs of step t drive t -> t+1
     ds = xr.Dataset(
         {
-            "pos": (("trial", "step", "robot", "xy"), pos, {"units": "cm"}),
-            "heading": (("trial", "step", "robot"), np.degrees(np.arctan2(head[..., 1], head[..., 0])).astype(np.float32), {"units": "degree"}),
-            "aperture": (("trial", "step", "robot"), aperture, {"long_name": "gripper aperture, 1 open"}),
+            "pos": (("trial", "step", "robot", "xy"), pos, {"units": "cm", "long_name": "turret centre position"}),
+            "heading": (("trial", "step", "robot"), np.degrees(np.arctan2(head[..., 1], head[..., 0])).astype(np.float32), {"units": "degree", "long_name": "heading, world frame, counter-clockwise from +x"}),
+            "aperture": (("trial", "step", "robot"), aperture, {"units": "1", "long_name": "gripper aperture, 1 open"}),
             "y": (("trial", "step", "robot", "neuron"), y, {"long_name": "hidden-neuron state"}),
             "inputs": (("trial", "step", "robot", "input"), pad_io(inputs), {"long_name": "network inputs read at this step"}),
             "outputs": (("trial", "step", "robot", "output"), pad_io(outputs), {"long_name": "network outputs Z(o) at this step"}),
-            "collision": (("trial", "step"), np.concatenate([np.zeros((N, 1), bool), collision], axis=1)),
-            "contact": (("trial", "step"), np.concatenate([np.zeros((N, 1), bool), contact], axis=1)),
-            "active": (("trial", "step"), np.concatenate([np.ones((N, 1), bool), active], axis=1)),
-            "gripper": (("trial",), final_gripper.astype(np.int8)),
-            "end_step": (("trial",), final_t.astype(np.int32)),
-            "n_collisions": (("trial",), final_collisions.astype(np.int32)),
+            "collision": (("trial", "step"), np.concatenate([np.zeros((N, 1), bool), collision], axis=1), {"long_name": "penalised collision in the step ending here"}),
+            "contact": (("trial", "step"), np.concatenate([np.zeros((N, 1), bool), contact], axis=1), {"long_name": "accepted grasping contact in the step ending here"}),
+            "active": (("trial", "step"), np.concatenate([np.ones((N, 1), bool), active], axis=1), {"long_name": "trial still running (False after it ended)"}),
+            "gripper": (("trial",), final_gripper.astype(np.int8), {"long_name": "gripping robot: 0 L, 1 R, -1 none"}),
+            "end_step": (("trial",), final_t.astype(np.int32), {"units": "1", "long_name": "steps the trial ran (T)"}),
+            "n_collisions": (("trial",), final_collisions.astype(np.int32), {"units": "1", "long_name": "penalised collisions"}),
         },
         coords={
             "step": ("step", steps),
-            "time": ("step", steps * float(w.dt), {"units": "s"}),
+            "time": ("step", steps * float(w.dt), {"units": "s", "long_name": "simulated time"}),
             "robot": ("robot", ["L", "R"]),
             "xy": ("xy", ["x", "y"]),
             "neuron": ("neuron", np.arange(1, ctrnn.N_HIDDEN + 1)),

@@ -105,10 +105,10 @@ def _history_vars(history: History) -> dict:
     best, mean, mn, genotypes = history.arrays()
     dims = ("generation",)
     return {
-        "best_fitness": (dims, best, {"long_name": "best mean fitness F of the generation"}),
-        "mean_fitness": (dims, mean, {"long_name": "population mean fitness"}),
-        "min_fitness": (dims, mn, {"long_name": "worst fitness of the generation"}),
-        "best_genotype": (("generation", "gene"), genotypes, {"long_name": "best genotype of the generation"}),
+        "best_fitness": (dims, best, {"units": "1", "long_name": "best mean fitness F of the generation"}),
+        "mean_fitness": (dims, mean, {"units": "1", "long_name": "population mean fitness"}),
+        "min_fitness": (dims, mn, {"units": "1", "long_name": "worst fitness of the generation"}),
+        "best_genotype": (("generation", "gene"), genotypes, {"units": "1", "long_name": "best genotype of the generation"}),
     }
 
 
@@ -124,6 +124,10 @@ def _checkpoint_dataset(cfg, state: ga.GAState, history: History) -> xr.Dataset:
     return ds
 
 
+class CheckpointError(ValueError):
+    """A checkpoint that cannot be resumed from (another configuration, inconsistent, or already complete)."""
+
+
 def load_checkpoint(cfg: EvolutionConfig, path: Path):
     """(GAState, History) from a checkpoint, or None if there is none.  Refuses a checkpoint of another config."""
     if not path.exists():
@@ -132,14 +136,14 @@ def load_checkpoint(cfg: EvolutionConfig, path: Path):
     saved = json.loads(ds.attrs["evolution_config"])
     if saved != json.loads(json.dumps(cfg.as_dict(), sort_keys=True)):
         differs = sorted(k for k in saved if saved[k] != cfg.as_dict().get(k))
-        raise ValueError(
+        raise CheckpointError(
             f"checkpoint {path} was made with a different configuration ({', '.join(differs) or 'unknown keys'}); "
             "delete it to start afresh"
         )
     state = ga.GAState(population=ds["population"].values.astype(np.float32), generation=int(ds.attrs["next_generation"]), seed=cfg.seed)
     history = History.from_arrays(ds.best_fitness.values, ds.mean_fitness.values, ds.min_fitness.values, ds.best_genotype.values)
     if len(history) != state.generation:
-        raise ValueError(f"checkpoint {path} is inconsistent: {len(history)} generations of history, next generation {state.generation}")
+        raise CheckpointError(f"checkpoint {path} is inconsistent: {len(history)} generations of history, next generation {state.generation}")
     return state, history
 
 
@@ -151,19 +155,25 @@ def _checkpoint_pause(tmp):
         time.sleep(delay)
 
 
+def _hms(seconds: float) -> str:
+    """H:MM:SS, hours not wrapped at 24."""
+    s = int(round(seconds))
+    return f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}"
+
+
 def run_dataset(cfg: EvolutionConfig, history: History, population, fitness) -> xr.Dataset:
     best = np.array(history.best)
     reached = best >= F_MAX - F_MAX_TOL
     return xr.Dataset(
         {
             **_history_vars(history),
-            "final_population": (("individual", "gene"), population, {"long_name": "population of the last generation"}),
-            "final_fitness": (("individual",), np.asarray(fitness, np.float64), {"long_name": "fitness of the last generation"}),
+            "final_population": (("individual", "gene"), population, {"units": "1", "long_name": "population of the last generation"}),
+            "final_fitness": (("individual",), np.asarray(fitness, np.float64), {"units": "1", "long_name": "fitness of the last generation"}),
         },
         coords={
             "generation": ("generation", np.arange(len(history)), {"long_name": "generation (0-based)"}),
-            "gene": ("gene", np.arange(GENOTYPE_LENGTH)),
-            "individual": ("individual", np.arange(len(population))),
+            "gene": ("gene", np.arange(GENOTYPE_LENGTH), {"long_name": "gene index (layout: sbotlab.ctrnn.LAYOUT)"}),
+            "individual": ("individual", np.arange(len(population)), {"long_name": "individual of the last generation"}),
         },
         attrs={
             "reached_F100": int(reached.any()),
@@ -179,8 +189,13 @@ def evolve(cfg: EvolutionConfig, out, checkpoint=None, log=None, workflow_config
 
     out = Path(out)
     checkpoint = Path(checkpoint) if checkpoint else out.with_name(out.name + ".checkpoint.nc")
+    default_log = log is None
     log = log or (lambda line: print(line, flush=True))
     params = cfg.ga_params()
+    # Temporaries a killed earlier attempt of this run left behind (io.atomic_path names them .NAME.*.tmp).
+    for path in (out, checkpoint):
+        for stale in path.parent.glob(f".{path.name}.*.tmp"):
+            stale.unlink(missing_ok=True)
     loaded = load_checkpoint(cfg, checkpoint)
     if loaded:
         state, history = loaded
@@ -196,6 +211,8 @@ def evolve(cfg: EvolutionConfig, out, checkpoint=None, log=None, workflow_config
         from tqdm import tqdm
 
         bar = tqdm(total=cfg.generations, initial=state.generation, desc=f"seed {cfg.seed}", unit="gen")
+        if default_log:  # print the log lines above the bar, not through it
+            log = lambda line: tqdm.write(line, file=sys.stdout)  # noqa: E731
     started, done_here = time.perf_counter(), 0
     fitness = None
     while state.generation < cfg.generations:
@@ -211,7 +228,7 @@ def evolve(cfg: EvolutionConfig, out, checkpoint=None, log=None, workflow_config
         eta = per_gen * (cfg.generations - state.generation)
         log(
             f"generation {gen + 1}/{cfg.generations} best {history.best[-1]:.3f} mean {history.mean[-1]:.3f} "
-            f"s/gen {time.perf_counter() - t0:.3f} ETA {time.strftime('%H:%M:%S', time.gmtime(eta))}"
+            f"s/gen {time.perf_counter() - t0:.3f} ETA {_hms(eta)}"
         )
         if bar is not None:
             bar.update(1)
@@ -221,7 +238,7 @@ def evolve(cfg: EvolutionConfig, out, checkpoint=None, log=None, workflow_config
     if bar is not None:
         bar.close()
     if fitness is None:  # checkpoints are only written with generations left, so this means a bad file
-        raise ValueError(f"nothing to do: checkpoint {checkpoint} is already at generation {state.generation}")
+        raise CheckpointError(f"nothing to do: checkpoint {checkpoint} is already at generation {state.generation}")
     ds = run_dataset(cfg, history, last_population, fitness)
     io.write_dataset(ds, out, config=provenance_config, seed=cfg.seed)
     checkpoint.unlink(missing_ok=True)
@@ -233,6 +250,9 @@ def combine(run_paths, out, workflow_config=None) -> Path:
     """Stack per-run datasets into one dataset with a ``run`` dimension (coordinate = seed)."""
     runs = [io.open_dataset(p, required=("best_fitness", "mean_fitness", "best_genotype")) for p in run_paths]
     seeds = [int(r.attrs["seed"]) for r in runs]
+    repeated = sorted({s for s in seeds if seeds.count(s) > 1})
+    if repeated:
+        raise ValueError(f"runs share a seed: {', '.join(map(str, repeated))} (each run must be a different seed)")
     lengths = {r.sizes["generation"] for r in runs}
     if len(lengths) != 1:
         raise ValueError(f"runs differ in length: {sorted(lengths)} generations")
@@ -243,7 +263,7 @@ def combine(run_paths, out, workflow_config=None) -> Path:
     ds["reached_F100"] = reached.any("generation").assign_attrs(long_name="some generation's best reached F = 100")
     first = reached.argmax("generation").where(reached.any("generation"), -1).astype(np.int32)
     ds["first_generation_F100"] = first.assign_attrs(long_name="first generation whose best reached F = 100 (-1: never)")
-    ds["max_fitness"] = best.max("generation").assign_attrs(long_name="highest best fitness of the run")
+    ds["max_fitness"] = best.max("generation").assign_attrs(units="1", long_name="highest best fitness of the run")
     ds["run"].attrs["long_name"] = "evolutionary run (its seed)"
     ds.attrs = {}
     return io.write_dataset(ds, out, config=workflow_config or {}, extra_attrs={"runs": json.dumps(seeds)})
@@ -299,15 +319,24 @@ def _run_cli(args):
         )
     except ValueError as exc:
         parser.error(str(exc))
-    evolve(cfg, out, args.checkpoint, workflow_config=load_workflow_config(args.workflow_config),
-           progress=False if args.no_progress else None)
+    try:
+        evolve(cfg, out, args.checkpoint, workflow_config=load_workflow_config(args.workflow_config),
+               progress=False if args.no_progress else None)
+    except (CheckpointError, io.DatasetError) as exc:  # a checkpoint of another configuration, or an unreadable one
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
     return 0
 
 
 def _combine_cli(args):
     from .cli import load_workflow_config, writable_output
 
-    combine(args.runs, writable_output(args._parser, args.out), load_workflow_config(args.workflow_config))
+    out = writable_output(args._parser, args.out)
+    try:
+        combine(args.runs, out, load_workflow_config(args.workflow_config))
+    except ValueError as exc:  # a missing or damaged run (DatasetError), runs that do not fit together
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -315,7 +344,12 @@ def _figures_cli(args):
     from .plots import evolution as plots
     from .plots.common import save_figure
 
-    ds = io.open_dataset(args.evolution, required=("best_fitness", "mean_fitness"))
+    try:
+        ds = io.open_dataset(args.evolution, required=("best_fitness", "mean_fitness", "reached_F100",
+                                                       "first_generation_F100", "max_fitness"))
+    except io.DatasetError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
     cfg = io.dataset_config(ds)
     save_figure(plots.plot_evolution_curves(ds, cfg), args.curves)
     save_figure(plots.plot_run_table(ds, cfg), args.table)

@@ -320,3 +320,17 @@ def test_posteval_sample_reruns_bitwise(e2e_root):
     assert check["n"] == 24 and check["identical"] == 24, check
     text = (_html(e2e_root) / "performance.html").read_text()
     assert re.search(r"Re-run now:</strong> (\d+) of \1 post-evaluation trials reproduced bitwise", text)
+
+
+@pytest.mark.slow
+def test_pages_state_trace_size_and_float32_note(e2e_root):
+    html = _html(e2e_root)
+    pages = _pages(e2e_root)
+    if "dynamics" in pages:
+        text = re.sub(r"<[^>]+>", "", (html / "dynamics.html").read_text())
+        size = (e2e_root / "data" / "test" / "traces.nc").stat().st_size / 2**20
+        assert f"take {size:.1f} MiB on disk" in text and "float32" in text
+    if "noise" in pages:
+        text = re.sub(r"<[^>]+>", "", (html / "noise.html").read_text())
+        assert "runs the simulator and the networks in float32" in text
+        assert "float32 ulp" in text

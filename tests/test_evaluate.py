@@ -35,15 +35,41 @@ def test_symmetric_duplets_stay_bitwise_symmetric():
     sym = d8[orientations.is_symmetric(d8)]
     assert len(sym) == 8
     trials = evaluate.make_trials(9, sym, 1)
+    travelled = 0.0
     for seed in range(4):
         g = np.random.default_rng(seed).uniform(-10, 10, ctrnn.GENOTYPE_LENGTH)
         rec = evaluate.record(g, trials, noise_scale=0.0)
+        # Not vacuous: over many steps the camera readings change (turning or driving).
+        assert rec.active.sum() > 8 * 200 and np.ptp(rec.inputs.values[:, :, 0, 2:10], axis=1).max() > 0.1
+        pos = rec.pos.values[:, :, 0]
+        travelled = max(travelled, float(np.hypot(*np.moveaxis(pos - pos[:, :1], -1, 0)).max()))
         L, R = rec.isel(robot=0), rec.isel(robot=1)
         for name in ("inputs", "y", "outputs", "aperture"):
             np.testing.assert_array_equal(L[name].values, R[name].values, err_msg=name)
         np.testing.assert_array_equal(R.pos.values, -L.pos.values)
         dh = (R.heading.values - L.heading.values) % 360.0
         np.testing.assert_allclose(np.minimum(dh, 360 - dh), 180.0, atol=1e-3)
+    assert travelled > 20.0  # some of these controllers drive far from the start
+
+
+def test_trials_replace_and_make():
+    t = evaluate.make_trials(2, orientations.duplets(4), 2)  # 20 trials, not 6 fields
+    shifted = t._replace(alpha=t.alpha + 1.0)
+    assert isinstance(shifted, evaluate.Trials) and len(shifted) == 20
+    np.testing.assert_array_equal(shifted.alpha, t.alpha + 1.0)
+    np.testing.assert_array_equal(shifted.key, t.key)
+    assert len(evaluate.Trials._make(list(t))) == 20
+
+
+def test_datasets_carry_cf_attributes(genotypes, trials):
+    ds = evaluate.evaluate(genotypes[:1], trials.subset([0, 1]))
+    rec = evaluate.record(genotypes[0], trials.subset([0]))
+    for d in (ds, rec):
+        for name in list(d.data_vars) + ["alpha", "beta", "distance", "duplet", "repeat"]:
+            assert d[name].attrs.get("long_name"), name
+    for name in ("F", "A", "C", "S", "d_rr", "n_collisions", "end_step", "gs_steps"):
+        assert "units" in ds[name].attrs, name
+    assert ds.d_rr.attrs["units"] == "cm" and rec.pos.attrs["units"] == "cm" and rec.time.attrs["units"] == "s"
 
 
 def test_asymmetric_duplet_breaks_symmetry():
@@ -133,6 +159,14 @@ def test_record_batch_invariance_and_agreement(genotypes, trials):
         (lambda t: evaluate.make_trials(0, [[0.0, 0.0]], 0), "repeats"),
         (lambda t: evaluate.make_trials(-1, [[0.0, 0.0]], 1), "seed"),
         (lambda t: evaluate.make_trials(0, [[0.0, 0.0]], 1, distance_range=(30, 25)), "distance_range"),
+        (lambda t: evaluate.make_trials(0, np.zeros((0, 2)), 1), "at least one"),
+        (lambda t: evaluate.make_trials(0, [[0.0, 0.0]], 1, stream=(-1,)), "stream"),
+        (lambda t: evaluate.evaluate(np.zeros((0, 263)), t), "zero genotypes"),
+        (lambda t: evaluate.evaluate(np.zeros(263), t._replace(beta=t.beta[:3])), "Trials.beta"),
+        (lambda t: evaluate.evaluate(np.zeros(263), t._replace(key=t.key[:, :1])), "Trials.key"),
+        (lambda t: evaluate.evaluate(np.zeros(263), t, world_overrides={"bogus": 1}), "bogus"),
+        (lambda t: evaluate.evaluate(np.zeros(263), t, world_overrides={"noise_scale": 0.0}), "noise_scale"),
+        (lambda t: t._replace(gamma=t.alpha), "gamma"),
     ],
 )
 def test_bad_input_raises_value_error(trials, call, message):
@@ -155,3 +189,20 @@ def test_bench_prints_one_json_object(capsys):
         assert key in r
     assert bench.main(["--genotypes", "1", "--trials", "1", "--repeats", "1"]) == 0
     assert "ns per trial-step" in capsys.readouterr().out
+    for bad in (["--genotypes", "0"], ["--noise-scale", "-1"]):
+        with pytest.raises(SystemExit) as exc:
+            bench.main(bad)
+        assert exc.value.code == 2
+
+
+def test_demo_prints_one_trial_and_rejects_bad_input(capsys):
+    from sbotlab import cli
+
+    assert cli.main(["demo", "--seed", "3"]) == 0
+    out = capsys.readouterr().out
+    for name in ("F", "A", "C", "S", "d_rr", "n_collisions", "gripped", "gripper", "end_step", "gs_steps"):
+        assert any(line.split(":")[0].strip() == name for line in out.splitlines()), name
+    for bad, message in ((["--alpha", "nan"], "non-finite"), (["--seed", "-1"], "seed")):
+        with pytest.raises(SystemExit) as exc:
+            cli.main(["demo", *bad])
+        assert exc.value.code == 2 and message in capsys.readouterr().err

@@ -120,6 +120,7 @@ def test_resume_after_sigkill_is_bitwise_identical(reference_run, tmp_path, when
         assert "resuming seed 3" in log and "at generation 4" in log
     _vars_equal(reference_run, out)
     assert not ckpt.exists()
+    assert not list(tmp_path.glob(".*.tmp")), "the resumed run clears the killed attempt's temporaries"
 
 
 def test_checkpoint_of_other_config_is_refused(tmp_path):
@@ -177,8 +178,100 @@ def test_combine_flags_runs_reaching_F100(tmp_path):
     assert list(evo.reached_F100.values) == [True, False]
     assert list(evo.first_generation_F100.values) == [1, -1]
     assert list(evo.max_fitness.values) == [100.0, 3.0]
+    from sbotlab.plots import evolution as plots
+
+    fig = plots.plot_run_table(evo, {"scale": "test"})
+    assert "1 of 2" in fig.axes[0].get_title() and "4 of 20 within 10,000 generations" in fig.axes[0].get_title()
+    fig = plots.plot_evolution_curves(evo, {"evolution": {"theta_n": 4, "trials_per_duplet": 2}})
+    assert fig.axes[0].get_ylabel() == "fitness F (mean over 20 trials)"
 
 
 def test_combine_names_a_missing_run(tmp_path):
     with pytest.raises(io.DatasetError, match="run9.nc"):
         evolve.combine([tmp_path / "run9.nc"], tmp_path / "evolution.nc")
+
+
+def test_log_line_per_generation_and_progress_bar(tmp_path, capsys):
+    lines = []
+    cfg = evolve.EvolutionConfig(seed=4, generations=3, **SMALL)
+    evolve.evolve(cfg, tmp_path / "run.nc", log=lines.append, progress=True)
+    gens = [ln for ln in lines if ln.startswith("generation ")]
+    assert len(gens) == 3
+    import re
+
+    pattern = r"generation (\d+)/3 best (-?[\d.]+) mean (-?[\d.]+) s/gen ([\d.]+) ETA (\d+):(\d\d):(\d\d)$"
+    ds = io.open_dataset(tmp_path / "run.nc")
+    for i, ln in enumerate(gens):
+        m = re.match(pattern, ln)
+        assert m, ln
+        assert int(m.group(1)) == i + 1
+        assert float(m.group(2)) == pytest.approx(ds.best_fitness.values[i], abs=1e-3)
+        assert float(m.group(3)) == pytest.approx(ds.mean_fitness.values[i], abs=1e-3)
+    assert gens[-1].endswith("ETA 0:00:00")
+    bar = capsys.readouterr().err
+    assert "seed 4" in bar and "3/3" in bar and "gen" in bar
+
+
+def test_eta_is_not_wrapped_at_a_day():
+    assert evolve._hms(0) == "0:00:00"
+    assert evolve._hms(3 * 86400 + 3661) == "73:01:01"
+
+
+def test_run_dataset_cf_attributes(reference_run):
+    ds = io.open_dataset(reference_run)
+    for name in ds.variables:
+        assert ds[name].attrs.get("long_name"), name
+    for name in ("best_fitness", "mean_fitness", "min_fitness", "final_fitness"):
+        assert ds[name].attrs["units"] == "1"
+
+
+def test_combine_refuses_repeated_seeds(tmp_path):
+    h = evolve.History.from_arrays([1.0, 2.0], np.zeros(2), np.zeros(2), np.zeros((2, 263), np.float32))
+    cfg = evolve.EvolutionConfig(seed=1, generations=2, **SMALL)
+    ds = evolve.run_dataset(cfg, h, np.zeros((10, 263), np.float32), np.zeros(10))
+    paths = [io.write_dataset(ds, tmp_path / f"run{i}.nc", seed=1) for i in (1, 2)]
+    with pytest.raises(ValueError, match="share a seed: 1"):
+        evolve.combine(paths, tmp_path / "evolution.nc")
+    assert not (tmp_path / "evolution.nc").exists()
+    # On the command line: a message, exit status 1, no traceback.
+    from sbotlab import cli
+
+    assert cli.main(["evolution-combine", *map(str, paths), "--out", str(tmp_path / "evolution.nc")]) == 1
+
+
+def test_cli_refuses_checkpoint_of_other_config_with_a_message(tmp_path, capsys):
+    from sbotlab import cli
+
+    ckpt = tmp_path / "ckpt.nc"
+    cfg = evolve.EvolutionConfig(seed=3, generations=8, **SMALL)
+    io.write_dataset(evolve._checkpoint_dataset(cfg, evolve.ga.init(cfg.ga_params(), 3), evolve.History()), ckpt)
+    args = ["evolve", "--seed=3", "--generations=8", f"--out={tmp_path / 'run.nc'}", f"--checkpoint={ckpt}",
+            "--no-progress", *CLI_SMALL, "--mutation-sigma=2"]
+    assert cli.main(args) == 1
+    err = capsys.readouterr().err
+    assert "error:" in err and "mutation_sigma" in err and str(ckpt) in err
+
+
+def test_curve_label_counts_the_configured_trials():
+    from sbotlab.plots import evolution as plots
+
+    assert plots._trials_per_genotype({"evolution": {"theta_n": 4, "trials_per_duplet": 4}}) == 40
+    assert plots._trials_per_genotype({"evolution": {"theta_n": 2, "trials_per_duplet": 1}}) == 3
+    assert plots._trials_per_genotype({}) == 40
+
+
+def test_figures_cli_names_a_missing_dataset(tmp_path, capsys):
+    from sbotlab import cli
+
+    missing = tmp_path / "evolution.nc"
+    assert cli.main(["evolution-figures", str(missing), "--curves", str(tmp_path / "c.png"),
+                     "--table", str(tmp_path / "t.png")]) == 1
+    assert str(missing) in capsys.readouterr().err
+
+
+def test_default_log_goes_to_stdout_beside_the_bar(tmp_path, capsys):
+    cfg = evolve.EvolutionConfig(seed=4, generations=2, **SMALL)
+    evolve.evolve(cfg, tmp_path / "run.nc", progress=True)
+    captured = capsys.readouterr()
+    assert [ln for ln in captured.out.splitlines() if ln.startswith("generation ")][-1].startswith("generation 2/2 best")
+    assert "wrote" in captured.out and "seed 4" in captured.err

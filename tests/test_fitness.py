@@ -1,6 +1,7 @@
 """Fitness components (eqs. 4-7) at their edges."""
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from sbotlab import fitness
 
@@ -41,3 +42,37 @@ def test_trial_fitness_is_product_and_vectorised():
     assert F[0] == 100.0  # close, no collision, gripped: the maximum
     assert F[2] == 0.0  # more than 20 collisions
     np.testing.assert_allclose(F[1], 1 / (1 + np.pi / 4) / 1.5 * (1 + 29 * 50 / 250))
+
+
+@pytest.mark.parametrize(
+    "call, message",
+    [
+        (lambda: fitness.aggregation(np.nan), "d_rr"),
+        (lambda: fitness.aggregation(-1.0), "d_rr"),
+        (lambda: fitness.collision(-1), "n_collisions"),
+        (lambda: fitness.collision(np.inf), "n_collisions"),
+        (lambda: fitness.self_assembly(False, -1, 250), "gs_steps"),
+        (lambda: fitness.self_assembly(False, 251, 250), "exceed"),
+        (lambda: fitness.self_assembly(False, 0, np.nan), "T"),
+        (lambda: fitness.trial_fitness([10.0, np.nan], [0, 0], [True, True], [0, 0], [10, 10]), "d_rr"),
+    ],
+)
+def test_bad_values_raise(call, message):
+    # A NaN distance would otherwise score A = 1 and a negative count C = 2.
+    with pytest.raises(ValueError, match=message):
+        call()
+
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    d=st.floats(0.0, 1e4), n=st.integers(0, 20), grip=st.booleans(),
+    T=st.integers(1, 250), share=st.floats(0.0, 1.0),
+)
+def test_fitness_bounds_property(d, n, grip, T, share):
+    gs = int(share * T)
+    A, C, S = fitness.aggregation(d), fitness.collision(n), fitness.self_assembly(grip, gs, T)
+    assert 0.0 < A <= 1.0 and 0.0 < C <= 1.0 and 1.0 <= S <= (100.0 if grip else 30.0)
+    F = fitness.trial_fitness(d, n, grip, gs, T)
+    assert 0.0 < F <= 100.0
+    assert (F == 100.0) == (grip and n == 0 and d <= 16.0)

@@ -163,7 +163,36 @@ def test_snapshots_dataset(snapshots):
     assert ds["phase_step"].dims == ("trial", "phase") and list(ds["phase"].values) == list(posteval.PHASES)
     for i, kind in enumerate(kinds):
         assert (ds["gripper"].values[i] >= 0) == (kind == "success")
-        assert ds["phase_step"].values[i].tolist() == posteval.snapshot_steps(int(ds["end_step"].values[i])).tolist()
+        if bool(ds["phases_detected"].values[i]):
+            assert kind == "success"
+            steps = ds["phase_step"].values[i]
+            assert steps[0] == 0 and steps[-1] == int(ds["end_step"].values[i]) and np.all(np.diff(steps) >= 0)
+        else:
+            assert ds["phase_step"].values[i].tolist() == posteval.snapshot_steps(int(ds["end_step"].values[i])).tolist()
+
+
+def test_phase_snapshot_steps_from_labels():
+    # starting 0-9, RA 10-29, gripping 30-39, grip 40, then outside the trial
+    labels = np.array([0] * 10 + [1] * 20 + [2] * 10 + [3] + [-1] * 5, np.int8)
+    assert posteval.phase_snapshot_steps(labels, 40).tolist() == [0, 5, 20, 35, 40]
+    # an RA-skipping trial has no RA snapshot: the caller falls back to fixed fractions
+    assert posteval.phase_snapshot_steps(np.array([0] * 30 + [2] * 10 + [3], np.int8), 40) is None
+
+
+def test_detected_phases_of_a_recorded_trial():
+    # Robots 50 cm apart closing in (near, < 35 cm, from step 20); L weaves left-right for steps 20-39
+    # (+-100 degree/s), then heads straight at R until it grips at step 50.
+    steps, dt = 51, 0.2
+    pos = np.zeros((steps, 2, 2))
+    x = np.linspace(25.0, 6.0, steps)
+    pos[:, 0, 0], pos[:, 1, 0] = -x, x
+    heading = np.zeros((steps, 2))
+    heading[:, 1] = 180.0
+    heading[20:40, 0] = np.where((np.arange(20, 40) // 2) % 2 == 0, 20.0, -20.0)
+    ph = posteval.detected_phases(pos, heading, end_step=50, gripper=0, dt=dt)
+    assert not ph.ra_skipped and ph.t_ra == 20 and 40 <= ph.t_gp <= 42 and ph.labels[50] == 3
+    st = posteval.phase_snapshot_steps(ph.labels, 50)
+    assert st[0] == 0 and st[1] < ph.t_ra <= st[2] < ph.t_gp <= st[3] < st[4] == 50
 
 
 def _fake_snapshots(kinds):
@@ -209,6 +238,17 @@ def test_fig3_says_when_no_success_was_found():
     assert "No successful" not in _text_of(fig) and len(fig.axes) == 5
     fig = trial.plot_snapshots(_fake_snapshots(["failure"]).isel(trial=slice(0, 0)), "success")
     assert "No successful trial" in _text_of(fig)
+
+
+def test_fig3_names_phases_only_when_detected():
+    from sbotlab.plots import trial
+
+    snap = _fake_snapshots(["success"])
+    titles = lambda fig: [ax.get_title(loc="left") for ax in fig.axes]
+    assert "(c) role allocation phase" not in " ".join(titles(trial.plot_snapshots(snap, "success")))
+    snap["phases_detected"] = ("trial", np.array([True]))
+    fig = trial.plot_snapshots(snap, "success")
+    assert "(c) role allocation phase" in " ".join(titles(fig)) and "detected" in _text_of(fig)
 
 
 def test_gifs_are_written_atomically(tmp_path):

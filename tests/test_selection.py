@@ -157,6 +157,8 @@ def test_cli_chunks_and_merge_schema(evo_path, tmp_path):
     assert np.all((sel["success_rate"] >= 0) & (sel["success_rate"] <= 1))
     np.testing.assert_allclose(sel["duplet_mean_fitness"].mean("duplet"), sel["mean_fitness"])
     assert sel.attrs["n_trials"] == 6 and sel.attrs["seconds_per_member"] > 0
+    unnamed = [v for v in sel.data_vars if "long_name" not in sel[v].attrs]
+    assert not unnamed, f"variables without a long_name: {unnamed}"
     # Every member sees the same trials whatever the chunking: one chunk gives the same numbers.
     single = io.open_dataset(tmp_path / "single.nc")
     np.testing.assert_array_equal(single["mean_fitness"].values, sel["mean_fitness"].values)

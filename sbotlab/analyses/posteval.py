@@ -16,7 +16,9 @@ trial survives up to 19 penalised collisions).
 
 ``sbotlab snapshots``: per-step recordings of the chosen controller on
 Theta_8 trials (snapshots seed, same trial rules), keeping one typical
-successful and one typical failed trial, with the steps shown in Fig. 3.
+successful and one typical failed trial, with the steps shown in Fig. 3:
+the middle steps of the successful trial's detected phases (preferring a trial
+that goes through a role-allocation phase), fixed fractions otherwise.
 """
 from __future__ import annotations
 
@@ -131,6 +133,38 @@ def snapshot_steps(end_step: int, lead: int = GRIP_LEAD_STEPS) -> np.ndarray:
     return np.maximum.accumulate(np.clip(steps, 0, T))
 
 
+def detected_phases(pos, heading, end_step, gripper, dt: float = 0.2):
+    """The behavioural phases of one recorded trial (``sbotlab.analyses.phases.detect_trial``).
+
+    pos (step, robot=2, xy=2) cm, heading (step, robot=2) degree.
+    """
+    from .phases import bearing_and_distance, detect_trial, turning_rate
+
+    heading = np.asarray(heading, dtype=np.float64)
+    omega = turning_rate(heading.T, dt)  # robot, step
+    bearing, distance = bearing_and_distance(np.asarray(pos, dtype=np.float64), heading)
+    return detect_trial(omega, bearing.T, distance, int(end_step), int(gripper))
+
+
+def phase_snapshot_steps(labels, end_step: int) -> np.ndarray | None:
+    """Steps shown in Fig. 3 for a successful trial, from its detected phase labels.
+
+    initial = 0, then the middle step of the starting, RA and gripping phases
+    (labels 0, 1, 2), and grip = ``end_step``.  None when a phase is missing
+    (e.g. the trial skipped the RA phase); the caller then falls back to
+    ``snapshot_steps``.
+    """
+    labels = np.asarray(labels)
+    steps = [0]
+    for code in (0, 1, 2):
+        idx = np.flatnonzero(labels == code)
+        if not len(idx):
+            return None
+        steps.append(int(idx[len(idx) // 2]))
+    steps.append(int(end_step))
+    return np.maximum.accumulate(np.array(steps))
+
+
 def typical_trial(end_steps, candidates, prefer=None) -> int | None:
     """Index of the candidate trial whose end step is closest to their median (ties: lowest index).
 
@@ -164,7 +198,17 @@ def snapshot_dataset(genotype, seed: int = 5005, theta_n: int = 8, trials_per_du
     ok = rec["gripper"].values >= 0
     asym = ~np.isclose(rec["alpha"].values, rec["beta"].values)
     end = rec["end_step"].values
-    picks = {"success": typical_trial(end, ok, asym), "failure": typical_trial(end, ~ok, asym)}
+    dt = float(rec["time"].values[1] - rec["time"].values[0])
+    # Fig. 3 shows every phase: prefer successful trials whose detected phases include an RA phase.
+    phase_steps = [
+        phase_snapshot_steps(detected_phases(rec["pos"].values[i], rec["heading"].values[i], end[i],
+                                             rec["gripper"].values[i], dt).labels, end[i]) if ok[i] else None
+        for i in range(len(end))
+    ]
+    all_phases = np.array([st is not None for st in phase_steps])
+    prefer_success = asym & all_phases if (asym & all_phases & ok).any() else (all_phases if (all_phases & ok).any()
+                                                                              else asym)
+    picks = {"success": typical_trial(end, ok, prefer_success), "failure": typical_trial(end, ~ok, asym)}
     kept = [(name, i) for name, i in picks.items() if i is not None]
     out = rec.isel(trial=[i for _, i in kept])
     out = out.assign_coords(
@@ -172,11 +216,17 @@ def snapshot_dataset(genotype, seed: int = 5005, theta_n: int = 8, trials_per_du
         example=("trial", np.array([name for name, _ in kept], dtype=object)),
         recorded_index=("trial", np.array([i for _, i in kept], dtype=np.int64)),
     )
+    detected = np.array([phase_steps[i] is not None for _, i in kept], dtype=bool)
     out["phase_step"] = (
         ("trial", "phase"),
-        np.stack([snapshot_steps(int(e)) for e in out["end_step"].values]) if kept else np.zeros((0, len(PHASES)), int),
-        {"long_name": "steps shown in Fig. 3 (fixed fractions of the trial, see snapshot_steps)"},
+        np.stack([phase_steps[i] if phase_steps[i] is not None else snapshot_steps(int(end[i])) for _, i in kept])
+        if kept else np.zeros((0, len(PHASES)), int),
+        {"long_name": "steps shown in Fig. 3",
+         "comment": "phases_detected: middle steps of the detected starting, RA and gripping phases "
+                    "(phase_snapshot_steps); otherwise fixed fractions of the trial (snapshot_steps)"},
     )
+    out["phases_detected"] = ("trial", detected,
+                              {"long_name": "phase_step comes from the detected phases of the trial"})
     out = out.assign_coords(phase=("phase", np.array(PHASES, dtype=object)))
     out.attrs.update({
         "n_recorded": int(len(trials)),
@@ -189,7 +239,8 @@ def snapshot_dataset(genotype, seed: int = 5005, theta_n: int = 8, trials_per_du
         "noise_scale": float(noise_scale),
         "max_collisions": int(max_collisions),
         "end_criterion": end_criterion(max_collisions),
-        "choice_rule": "typical trial: end step closest to the median of its kind, asymmetric duplets preferred",
+        "choice_rule": "typical trial: end step closest to the median of its kind, asymmetric duplets preferred "
+                       "(for the successful trial: those whose detected phases include an RA phase, if any)",
     })
     return out
 

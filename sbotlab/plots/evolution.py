@@ -24,6 +24,18 @@ def run_table(evo: xr.Dataset) -> pd.DataFrame:
     )
 
 
+def _trials_per_genotype(config) -> int:
+    """Trials per fitness evaluation in the run's config (Theta_n duplets x trials per duplet); the paper's 40 if unknown."""
+    from math import comb
+
+    evo = (config or {}).get("evolution", {})
+    try:
+        n, k = int(evo["theta_n"]), int(evo["trials_per_duplet"])
+    except (KeyError, TypeError, ValueError):
+        return int(paper.value(paper.EVOLUTION, "trials_per_genotype"))
+    return comb(n + 1, 2) * k
+
+
 def plot_evolution_curves(evo: xr.Dataset, config=None):
     """Best (solid) and population-mean (thin) fitness per generation, one colour per run."""
     fig, ax = plt.subplots(figsize=(8, 4.5))
@@ -36,7 +48,7 @@ def plot_evolution_curves(evo: xr.Dataset, config=None):
     ax.text(gens[-1], 100.0, " F = 100", va="center", ha="left", fontsize=8, color="0.3")
     ax.set_yscale("symlog", linthresh=1.0)
     ax.set_xlabel("generation")
-    ax.set_ylabel("fitness F (mean over 40 trials)")
+    ax.set_ylabel(f"fitness F (mean over {_trials_per_genotype(config)} trials)")
     n_reached = int(evo.reached_F100.sum())
     ax.set_title(
         f"Evolution: {n_reached} of {evo.sizes['run']} runs reached F = 100 "
@@ -64,7 +76,8 @@ def plot_run_table(evo: xr.Dataset, config=None):
     cap = scale_caption(config or {})
     ax.set_title(
         f"Runs reaching F = 100: {int(evo.reached_F100.sum())} of {evo.sizes['run']} "
-        f"(paper: 4 of 20 within 10,000 generations)" + (f"\n{cap}" if cap else ""),
+        f"(paper: {paper.value(paper.EVOLUTION, 'runs_reaching_F100')} of {paper.value(paper.EVOLUTION, 'runs')} "
+        f"within {paper.value(paper.EVOLUTION, 'generations'):,} generations)" + (f"\n{cap}" if cap else ""),
         fontsize=9,
     )
     return fig

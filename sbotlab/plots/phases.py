@@ -161,7 +161,8 @@ def example_figure(ds, path_png):
     inside = labels >= 0
     last = int(np.flatnonzero(inside)[-1]) if inside.any() else len(time) - 1
     grip = int(ds.attrs.get("example_gripper", -1))
-    cmap = plt.get_cmap("tab10")
+    # seaborn's colour-blind palette; neurons 6-10 dashed so that no two lines rely on hue alone
+    neuron_style = lambda k: {"color": PALETTE[k % len(PALETTE)], "ls": "-" if k < 5 else "--"}  # noqa: E731
     for r, ax in enumerate(axes[:2]):
         robot = str(ds["robot"].values[r])
         role = "" if grip < 0 else (" (gripper)" if grip == r else " (grippee)")
@@ -171,7 +172,7 @@ def example_figure(ds, path_png):
             _shade(ax, time, labels)
             a = ds["example_activation"].values[: last + 1, r]
             for k in range(a.shape[1]):
-                ax.plot(time[: last + 1], a[:, k], color=cmap(k), lw=1.1, label=f"{k + 1}")
+                ax.plot(time[: last + 1], a[:, k], lw=1.1, label=f"{k + 1}", **neuron_style(k))
         ax.set_ylim(-0.02, 1.02)
         ax.set_ylabel(f"s-bot {robot}{role}\nZ(y + β)")
     if ex >= 0:
@@ -222,17 +223,22 @@ def symmetry_figure(ds, path_png):
             continue
         g = ds[name].where(ds["condition"] == "symmetric").values
         g = g[np.isfinite(g)]
-        notes.append(f"growth rate ({what}), symmetric starts: median {np.median(g):.3f} /s (n = {len(g)})" if len(g)
+        notes.append(f"growth rate ({what}), all symmetric trials: median {np.median(g):.3f} /s (n = {len(g)})"
+                     if len(g)
                      else f"growth rate ({what}): no symmetric trial qualifies")
     note = "\n".join(notes)
     ax.set_title("Symmetry breaking of the hidden states")
     ax.text(0.02, 0.02, note, transform=ax.transAxes, fontsize=8)
     if ax.get_legend_handles_labels()[0]:
-        ax.legend(fontsize=8, loc="lower right")
+        # Headroom on the log axis so the legend (top) and the notes (bottom) leave the curves readable.
+        lo, hi = ax.get_ylim()
+        ax.set_ylim(lo / 3, hi * 5)
+        ax.legend(fontsize=8, loc="upper left")
 
     shown = False
     missing = []
-    for k, grp in enumerate(("symmetric", "all")):
+    # Same colour per group as in the left panel (asymmetric, symmetric), plus all starts.
+    for k, grp in enumerate(("asymmetric", "symmetric", "all")):
         acc = ds["role_accuracy"].sel(group=grp).values
         ok = np.isfinite(acc)
         if not ok.any():
@@ -250,7 +256,7 @@ def symmetry_figure(ds, path_png):
     thr = float(ds.attrs.get("role_accuracy_threshold", 0.8))
     ax2.axhline(thr, color="0.5", lw=0.8, ls="--")
     if shown:
-        ax2.legend(fontsize=7, loc="lower right")
+        ax2.legend(fontsize=7, loc="upper left", ncol=2)
     else:
         _empty(ax2, "\n".join(missing))
     if missing and shown:

@@ -140,8 +140,10 @@ def _missing_text(snap, example) -> str:
 def plot_snapshots(snap, example="success", config=None):
     """Fig. 3: the trial of kind ``example`` at five steps (initial, starting, role allocation, gripping, grip).
 
-    The steps are fixed fractions of the trial (``phase_step``; see
-    ``sbotlab.analyses.posteval.snapshot_steps``), not detected phases.  If no
+    The steps are ``phase_step``: for a successful trial whose detected phases
+    include an RA phase (``phases_detected``), the middle step of each detected
+    phase (``sbotlab.analyses.posteval.phase_snapshot_steps``); otherwise fixed
+    fractions of the trial (``snapshot_steps``), titled by time.  If no
     trial of that kind was recorded, the figure shows the other kind under a
     title that says so, or only a message.
     """
@@ -156,7 +158,9 @@ def plot_snapshots(snap, example="success", config=None):
         example = other
     steps = np.asarray(tr["phase_step"].values, dtype=int)
     T = int(tr["end_step"].item())
-    titles = list(PANEL_TITLES) if example == "success" else list(FAILURE_TITLES)
+    detected = bool(tr["phases_detected"].item()) if "phases_detected" in tr else False
+    titles = list(PANEL_TITLES) if detected else list(FAILURE_TITLES[:4]) + [
+        PANEL_TITLES[4] if example == "success" else FAILURE_TITLES[4]]
     fig, axes = plt.subplots(1, len(steps), figsize=(3.1 * len(steps), 3.6))
     limits = _limits(tr, T)
     for ax, s, title in zip(axes, steps, titles):
@@ -164,7 +168,12 @@ def plot_snapshots(snap, example="success", config=None):
     alpha, beta = float(tr["alpha"]), float(tr["beta"])
     fig.suptitle(f"{heading}\n(alpha, beta) = ({alpha:.0f}, {beta:.0f}) deg, d = {float(tr['distance']):.1f} cm; "
                  f"{_outcome(tr)}", fontsize=10)
-    note = "snapshot steps: 0, T/3, T/2, T - 2 s, T (fixed fractions of the trial of T steps); x: penalised collision"
+    if detected:
+        note = ("snapshot steps: 0, the middle step of each phase detected from behaviour (starting, RA, gripping; "
+                "rule in sbotlab.analyses.phases), and the grip; x: penalised collision")
+    else:
+        note = ("snapshot steps: 0, T/3, T/2, T - 2 s, T (fixed fractions of the trial of T steps: "
+                "no detected RA phase); x: penalised collision")
     cap = "\n".join(p for p in (scale_caption(config or {}), note) if p)
     fig.tight_layout()
     fig.text(0.01, -0.03, cap, ha="left", va="top", fontsize=8, color="0.3")
