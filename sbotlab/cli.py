@@ -72,10 +72,16 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    from .io import DatasetError
+
     parser = build_parser()
     args = parser.parse_args(argv)
     args._parser = parser
-    result = args.func(args)
+    try:
+        result = args.func(args)
+    except DatasetError as exc:  # a missing, damaged or incomplete input: the message names the file
+        print(f"sbotlab {args.command}: error: {exc}", file=sys.stderr)
+        return 1
     return int(result or 0)
 
 

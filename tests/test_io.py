@@ -44,3 +44,14 @@ def test_open_dataset_errors_name_the_file(tmp_path):
     ok = io.write_dataset(xr.Dataset({"a": ("x", [1])}), tmp_path / "ok.nc")
     with pytest.raises(io.DatasetError, match="ok.nc.*lacks required variables: b"):
         io.open_dataset(ok, required=("a", "b"))
+
+
+def test_cli_reports_a_missing_input_naming_the_file(tmp_path, capsys):
+    from sbotlab import cli
+
+    missing = tmp_path / "selection.nc"
+    code = cli.main(["noise-sweep", "--selection", str(missing), "--out", str(tmp_path / "n.nc"),
+                     "--levels", "0", "1", "--trials", "4", "--seed", "1"])
+    err = capsys.readouterr().err
+    assert code == 1
+    assert "sbotlab noise-sweep: error:" in err and str(missing) in err

@@ -204,7 +204,7 @@ def test_cli_noise_sweep_and_figure(tmp_path, capsys):
     # a missing selection fails with a message naming the file
     rc = cli.main(["noise-sweep", "--selection", str(tmp_path / "nope.nc"), "--out", str(out), "--levels", "0",
                    "--trials", "8", "--seed", "3"])
-    assert rc == 1 and "nope.nc" in capsys.readouterr().out
+    assert rc == 1 and "nope.nc" in capsys.readouterr().err
     with pytest.raises(SystemExit) as exc:
         cli.main(["noise-sweep", "--selection", str(sel), "--out", str(out), "--levels", "0", "-1",
                   "--trials", "8", "--seed", "3"])

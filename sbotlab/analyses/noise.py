@@ -305,7 +305,7 @@ def register(sub):
 
 def run(args):
     from .. import cli
-    from ..io import DatasetError, write_dataset
+    from ..io import write_dataset
 
     parser = args._parser
     if args.trials < 1:
@@ -318,11 +318,7 @@ def run(args):
         parser.error(f"--seed must be in [0, 2**32), got {args.seed}")
     out = cli.writable_output(parser, args.out)
     config = cli.load_workflow_config(args.workflow_config)
-    try:
-        genotype, info = load_chosen_genotype(args.selection)
-    except DatasetError as exc:
-        print(f"error: {exc}")
-        return 1
+    genotype, info = load_chosen_genotype(args.selection)
     ds = sweep(genotype, args.levels, args.trials, args.seed)
     ds.attrs.update({f"selection_{k}": v for k, v in info.items()})
     write_dataset(ds, out, config=config, seed=args.seed)
@@ -338,14 +334,10 @@ def run(args):
 
 
 def run_figure(args):
-    from ..io import DatasetError, open_dataset
+    from ..io import open_dataset
     from ..plots import noise as plot
 
-    try:
-        ds = open_dataset(args.sweep, required=("mean_fitness", "fitness_ci_low", "fitness_ci_high", "success_rate"))
-    except DatasetError as exc:
-        print(f"error: {exc}")
-        return 1
+    ds = open_dataset(args.sweep, required=("mean_fitness", "fitness_ci_low", "fitness_ci_high", "success_rate"))
     for path in plot.noise_figure(ds, args.out):
         print(f"wrote {path}")
     return 0

@@ -621,7 +621,7 @@ def register(sub):
 
 def run_traces(args):
     from .. import cli
-    from ..io import DatasetError, write_dataset
+    from ..io import write_dataset
 
     parser = args._parser
     if args.trials < 2:
@@ -632,11 +632,7 @@ def run_traces(args):
         parser.error(f"--noise-scale must be a finite number >= 0, got {args.noise_scale}")
     out = cli.writable_output(parser, args.out)
     config = cli.load_workflow_config(args.workflow_config)
-    try:
-        genotype, info = load_chosen_genotype(args.selection)
-    except DatasetError as exc:
-        print(f"error: {exc}")
-        return 1
+    genotype, info = load_chosen_genotype(args.selection)
     ds = record_traces(genotype, args.trials, args.seed, args.noise_scale)
     ds.attrs.update({f"selection_{k}": v for k, v in info.items()})
     set_encoding(ds, compression_encoding(ds))
@@ -649,15 +645,11 @@ def run_traces(args):
 
 def run_phases(args):
     from .. import cli
-    from ..io import DatasetError, open_dataset, write_dataset
+    from ..io import open_dataset, write_dataset
 
     out = cli.writable_output(args._parser, args.out)
     config = cli.load_workflow_config(args.workflow_config)
-    try:
-        traces = open_dataset(args.traces, required=("pos", "heading", "y", "gripper", "end_step", "genotype", "condition"))
-    except DatasetError as exc:
-        print(f"error: {exc}")
-        return 1
+    traces = open_dataset(args.traces, required=("pos", "heading", "y", "gripper", "end_step", "genotype", "condition"))
     ds = analyse(traces)
     ds.attrs.update({k: v for k, v in traces.attrs.items() if k.startswith("selection_")})
     write_dataset(ds, out, config=config, seed=traces.attrs.get("seed"))
@@ -668,14 +660,10 @@ def run_phases(args):
 
 
 def run_figures(args):
-    from ..io import DatasetError, open_dataset
+    from ..io import open_dataset
     from ..plots import phases as plot
 
-    try:
-        ds = open_dataset(args.phases, required=("duration", "activation", "example_activation", "ydist_quantiles"))
-    except DatasetError as exc:
-        print(f"error: {exc}")
-        return 1
+    ds = open_dataset(args.phases, required=("duration", "activation", "example_activation", "ydist_quantiles"))
     written = []
     written += plot.durations_figure(ds, args.durations)
     written += plot.activation_figure(ds, args.activation)
