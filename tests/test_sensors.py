@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 import jax.numpy as jnp
 
+from placed import placed_state
 from sbotlab import sensors, world
 
 R = 5.8
@@ -113,15 +114,7 @@ def test_claws_grow_as_the_gripper_closes():
 
 
 def _state(pos_l, head_l_deg, pos_r, head_r_deg, aperture=(1.0, 1.0), gripper=-1):
-    p = world.Params(net=None, world=world.WorldParams())
-    s = world.reset(p, np.zeros(2, np.uint32), 0.0, 0.0, 30.0)
-    h = np.radians([head_l_deg, head_r_deg])
-    return s._replace(
-        pos=jnp.asarray(np.array([pos_l, pos_r], np.float32)),
-        head=jnp.asarray(np.stack([np.cos(h), np.sin(h)], axis=1).astype(np.float32)),
-        aperture=jnp.asarray(np.array(aperture, np.float32)),
-        gripper=jnp.asarray(np.int32(gripper)),
-    )
+    return placed_state(pos_l, head_l_deg, pos_r, head_r_deg, aperture, gripper=gripper)
 
 
 def _inputs(state):

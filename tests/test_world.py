@@ -4,6 +4,7 @@ import pytest
 import jax
 import jax.numpy as jnp
 
+from placed import placed_state
 from sbotlab import ctrnn, evaluate, world
 
 GA, GG, CAM1, CAM8, GS = 0, 1, 2, 9, 10
@@ -53,15 +54,7 @@ def gripper_controller():
 
 
 def state(pos_l, head_l_deg, pos_r, head_r_deg, aperture=(1.0, 1.0), ready=(False, False)):
-    p = world.Params(net=None, world=world.WorldParams())
-    s = world.reset(p, np.zeros(2, np.uint32), 0.0, 0.0, 30.0)
-    h = np.radians([head_l_deg, head_r_deg])
-    return s._replace(
-        pos=jnp.asarray(np.array([pos_l, pos_r], np.float32)),
-        head=jnp.asarray(np.stack([np.cos(h), np.sin(h)], axis=1).astype(np.float32)),
-        aperture=jnp.asarray(np.array(aperture, np.float32)),
-        ready=jnp.asarray(np.array(ready)),
-    )
+    return placed_state(pos_l, head_l_deg, pos_r, head_r_deg, aperture, ready=ready)
 
 
 _step = jax.jit(world.step)

@@ -41,6 +41,18 @@ END_CRITERION = (
 )
 
 
+def _run_attrs(theta_n, trials_per_duplet, seed, noise_scale, max_collisions) -> dict:
+    """The trial conditions a post-evaluation or snapshot dataset records."""
+    return {
+        "theta_n": int(theta_n),
+        "trials_per_duplet": int(trials_per_duplet),
+        "seed": int(seed),
+        "noise_scale": float(noise_scale),
+        "max_collisions": int(max_collisions),
+        "end_criterion": end_criterion(max_collisions),
+    }
+
+
 def end_criterion(max_collisions: int) -> str:
     if int(max_collisions) == 1:
         return END_CRITERION
@@ -104,14 +116,7 @@ def posteval_dataset(genotype, theta_n: int = 8, trials_per_duplet: int = 1000, 
     res = evaluate.evaluate(genotype, trials, noise_scale=noise_scale,
                             world_overrides={"max_collisions": int(max_collisions)}).isel(genotype=0)
     ds = to_duplet_trial(res, d, trials_per_duplet)
-    ds.attrs.update({
-        "theta_n": int(theta_n),
-        "trials_per_duplet": int(trials_per_duplet),
-        "seed": int(seed),
-        "noise_scale": float(noise_scale),
-        "max_collisions": int(max_collisions),
-        "end_criterion": end_criterion(max_collisions),
-    })
+    ds.attrs.update(_run_attrs(theta_n, trials_per_duplet, seed, noise_scale, max_collisions))
     return ds
 
 
@@ -233,12 +238,7 @@ def snapshot_dataset(genotype, seed: int = 5005, theta_n: int = 8, trials_per_du
         "n_recorded_success": int(ok.sum()),
         "success_found": int(picks["success"] is not None),
         "failure_found": int(picks["failure"] is not None),
-        "theta_n": int(theta_n),
-        "trials_per_duplet": int(trials_per_duplet),
-        "seed": int(seed),
-        "noise_scale": float(noise_scale),
-        "max_collisions": int(max_collisions),
-        "end_criterion": end_criterion(max_collisions),
+        **_run_attrs(theta_n, trials_per_duplet, seed, noise_scale, max_collisions),
         "choice_rule": "typical trial: end step closest to the median of its kind, asymmetric duplets preferred "
                        "(for the successful trial: those whose detected phases include an RA phase, if any)",
     })
