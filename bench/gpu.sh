@@ -4,8 +4,9 @@
 # 1. installs the CUDA build of JAX into .venv (the pinned environment plus jax[cuda12]);
 # 2. runs the engine benchmark on the evolution's batch (100 x 40) and on the batch of
 #    20 runs x 100 genotypes x 40 trials (2,000 x 40 = 80,000 trials), early exit and full batch;
-# 3. evolves 100 generations of one run and of 20 runs (one after the other: the engine has
-#    no batched-runs program yet) and prints generations per second;
+# 3. evolves 100 generations of one run, and of 20 runs as one batched program (every
+#    generation 20 x 100 genotypes x 40 trials in one engine batch, as `evolution.batch_runs: true`
+#    runs them), and prints generations per second;
 # 4. prints the projected paper-scale wall time (sbotlab estimate, on this machine).
 # Everything is written to bench/gpu-results/ as well.
 set -euo pipefail
@@ -28,15 +29,16 @@ tmp=$(mktemp -d)
 t0=$(date +%s.%N)
 "$PY" -m sbotlab evolve --seed 1 --generations 100 --out "$tmp/run1.nc" --checkpoint "$tmp/ck1.nc" --no-progress >"$OUT/evolve_1run.log" 2>&1
 t1=$(date +%s.%N)
-for seed in $(seq 1 20); do
-  "$PY" -m sbotlab evolve --seed "$seed" --generations 100 --out "$tmp/r$seed.nc" --checkpoint "$tmp/c$seed.nc" --no-progress >>"$OUT/evolve_20runs.log" 2>&1
-done
+seeds=$(seq 1 20)
+"$PY" -m sbotlab evolve --seed $seeds --generations 100 --out $(for s in $seeds; do echo "$tmp/r$s.nc"; done) \
+  --checkpoint $(for s in $seeds; do echo "$tmp/c$s.nc"; done) --no-progress >"$OUT/evolve_20runs.log" 2>&1
 t2=$(date +%s.%N)
 "$PY" - "$t0" "$t1" "$t2" <<'PYEOF' | tee "$OUT/evolution.txt"
 import sys
 t0, t1, t2 = map(float, sys.argv[1:])
 print(f"one run, 100 generations: {t1 - t0:.1f} s wall (process start and compilation included): {100 / (t1 - t0):.2f} generations/s")
-print(f"20 runs one after the other, 100 generations each: {t2 - t1:.1f} s: {20 * 100 / (t2 - t1):.2f} run-generations/s")
+print(f"20 runs batched in one program, 100 generations: {t2 - t1:.1f} s: {100 / (t2 - t1):.2f} generations/s, "
+      f"{20 * 100 / (t2 - t1):.2f} run-generations/s")
 PYEOF
 rm -rf "$tmp"
 

@@ -27,8 +27,9 @@ SCHEMA_PATH = ROOT / "workflow" / "schemas" / "config.schema.yaml"
 
 # Evolution keys that change neither the random sequence nor any generation's
 # result: a checkpoint made under other values of these resumes unchanged
-# (``generations`` longer than before extends a finished run).
-RESUMABLE_EVOLUTION_KEYS = ("generations", "checkpoint_every")
+# (``generations`` longer than before extends a finished run; ``batch_runs``
+# evolves the same runs in one job instead of one job each).
+RESUMABLE_EVOLUTION_KEYS = ("generations", "checkpoint_every", "batch_runs")
 
 
 class ConfigError(ValueError):

@@ -366,6 +366,64 @@ def _run_early_exit(nets, row_g, cols, w_tree, segment_steps: int, counter: Exec
     return out
 
 
+def _rows(genotypes, trials: Trials):
+    """Engine rows of a G x N product: (genotype index, alpha, beta, distance, key) per row, genotype-major."""
+    G, N = len(genotypes), len(trials)
+    row_g = np.repeat(np.arange(G, dtype=np.int32), N)
+    row_t = np.tile(np.arange(N), G)
+    cols = (
+        np.asarray(trials.alpha, np.float32)[row_t],
+        np.asarray(trials.beta, np.float32)[row_t],
+        np.asarray(trials.distance, np.float32)[row_t],
+        np.asarray(trials.key, np.uint32)[row_t],
+    )
+    return row_g, cols
+
+
+def _checked_set(genotypes, trials):
+    g = ctrnn.validate_genotypes(genotypes)
+    if g.shape[0] == 0:
+        raise ValueError("a batch needs at least one genotype, got zero genotypes")
+    return g, _validate_trials(trials)
+
+
+def run_trial_sets(sets, noise_scale: float = 1.0, world_overrides=None, *, segment_steps: int = SEGMENT_STEPS,
+                   executed: ExecutedSteps | None = None) -> list[dict]:
+    """Raw results of several (genotypes, trials) sets through one early-exit batch, one dict per set.
+
+    Set k's rows are its own G_k x N_k product; all sets' rows share the
+    working batch, so many evolutionary runs (each its own population and
+    trials) are evaluated as one program.  Every row's result is bitwise the
+    one :func:`run_trials` gives for that set alone (tests/test_batch_runs.py).
+    """
+    sets = [_checked_set(g, t) for g, t in sets]
+    if not sets:
+        raise ValueError("run_trial_sets needs at least one (genotypes, trials) set")
+    if int(segment_steps) != segment_steps or segment_steps < 1:
+        raise ValueError(f"segment_steps must be a positive integer, got {segment_steps!r}")
+    w = _world(noise_scale, world_overrides)
+    # Each set's genotypes are decoded on their own, as run_trials decodes them,
+    # and the tables joined along the batch axis (last).
+    nets = [ctrnn.decode(jnp.asarray(g)) for g, _ in sets]
+    nets = nets[0] if len(nets) == 1 else jax.tree.map(lambda *p: jnp.concatenate(p, axis=-1), *nets)
+    row_gs, col_sets, offset = [], [], 0
+    for g, t in sets:
+        row_g, cols = _rows(g, t)
+        row_gs.append(row_g + offset)
+        col_sets.append(cols)
+        offset += g.shape[0]
+    row_g = np.concatenate(row_gs)
+    cols = tuple(np.concatenate(c) for c in zip(*col_sets))
+    w_tree = jax.tree.map(lambda x: jnp.asarray(x, jnp.float32), w)
+    res = _run_early_exit(nets, row_g, cols, w_tree, int(segment_steps), executed)
+    out, start = [], 0
+    for g, t in sets:
+        G, N = g.shape[0], len(t)
+        out.append({name: res[name][start:start + G * N].reshape(G, N) for name in RESULT_FIELDS})
+        start += G * N
+    return out
+
+
 def run_trials(genotypes, trials: Trials, noise_scale: float = 1.0, world_overrides=None, *,
                early_exit: bool = True, segment_steps: int = SEGMENT_STEPS,
                executed: ExecutedSteps | None = None) -> dict:
@@ -376,27 +434,15 @@ def run_trials(genotypes, trials: Trials, noise_scale: float = 1.0, world_overri
     ends, as earlier versions did.  Both give bitwise the same results.
     ``executed``, if given, counts the trial-steps the kernel computed.
     """
-    g = ctrnn.validate_genotypes(genotypes)
-    if g.shape[0] == 0:
-        raise ValueError("a batch needs at least one genotype, got zero genotypes")
-    if int(segment_steps) != segment_steps or segment_steps < 1:
-        raise ValueError(f"segment_steps must be a positive integer, got {segment_steps!r}")
-    trials = _validate_trials(trials)
+    if early_exit:
+        return run_trial_sets([(genotypes, trials)], noise_scale, world_overrides,
+                              segment_steps=segment_steps, executed=executed)[0]
+    g, trials = _checked_set(genotypes, trials)
     w = _world(noise_scale, world_overrides)
     nets = ctrnn.decode(jnp.asarray(g))
     G, N = g.shape[0], len(trials)
-    row_g = np.repeat(np.arange(G, dtype=np.int32), N)
-    row_t = np.tile(np.arange(N), G)
-    cols = (
-        np.asarray(trials.alpha, np.float32)[row_t],
-        np.asarray(trials.beta, np.float32)[row_t],
-        np.asarray(trials.distance, np.float32)[row_t],
-        np.asarray(trials.key, np.uint32)[row_t],
-    )
+    row_g, cols = _rows(g, trials)
     w_tree = jax.tree.map(lambda x: jnp.asarray(x, jnp.float32), w)
-    if early_exit:
-        res = _run_early_exit(nets, row_g, cols, w_tree, int(segment_steps), executed)
-        return {name: res[name].reshape(G, N) for name in RESULT_FIELDS}
     out = {name: [] for name in RESULT_FIELDS}
     for start, stop, size in _padded_chunks(G * N):
         args = [_pad(row_g[start:stop], size)] + [_pad(c[start:stop], size) for c in cols]
@@ -447,11 +493,19 @@ def _trial_coords(trials: Trials) -> dict:
     }
 
 
-def mean_fitness(genotypes, trials: Trials, noise_scale: float = 1.0, world_overrides=None) -> np.ndarray:
-    """Mean F over the trials for each genotype, shape (G,): the GA's fitness."""
-    raw = run_trials(genotypes, trials, noise_scale, world_overrides)
+def _mean_F(raw) -> np.ndarray:
     F = fitness.trial_fitness(raw["d_rr"], raw["n_collisions"], raw["gripper"] >= 0, raw["gs_steps"], raw["end_step"])
     return F.mean(axis=1)
+
+
+def mean_fitness(genotypes, trials: Trials, noise_scale: float = 1.0, world_overrides=None) -> np.ndarray:
+    """Mean F over the trials for each genotype, shape (G,): the GA's fitness."""
+    return _mean_F(run_trials(genotypes, trials, noise_scale, world_overrides))
+
+
+def mean_fitness_sets(sets, noise_scale: float = 1.0, world_overrides=None) -> list[np.ndarray]:
+    """:func:`mean_fitness` of several (genotypes, trials) sets, evaluated in one batch; bitwise each set's alone."""
+    return [_mean_F(raw) for raw in run_trial_sets(sets, noise_scale, world_overrides)]
 
 
 # ---------------------------------------------------------------- recording

@@ -251,30 +251,66 @@ def evolve(cfg: EvolutionConfig, out, checkpoint=None, log=None, workflow_config
     with more ``generations``, it extends the run, bitwise as if it had been
     asked for that many from the start.
     """
-    from .evaluate import mean_fitness
+    return evolve_runs([cfg], [out], [checkpoint], log=log, workflow_config=workflow_config, progress=progress)[0]
 
-    out = Path(out)
-    checkpoint = Path(checkpoint) if checkpoint else out.with_name(out.name + ".checkpoint.nc")
-    if out.resolve() == checkpoint.resolve():
-        raise ValueError(f"the output and the checkpoint are the same file ({out}): give the checkpoint another path")
+
+def _check_batch(cfgs, outs, checkpoints):
+    """Paths of a batch of runs; ValueError unless the runs differ in their seed only and share no file."""
+    if not cfgs:
+        raise ValueError("no runs to evolve")
+    if len(outs) != len(cfgs) or len(checkpoints) != len(cfgs):
+        raise ValueError(f"{len(cfgs)} run(s) need as many outputs and checkpoints, got {len(outs)} and {len(checkpoints)}")
+    seeds = [c.seed for c in cfgs]
+    repeated = sorted({s for s in seeds if seeds.count(s) > 1})
+    if repeated:
+        raise ValueError(f"runs share a seed: {', '.join(map(str, repeated))} (each run must be a different seed)")
+    settings = {json.dumps({**c.as_dict(), "seed": 0}, sort_keys=True) for c in cfgs}
+    if len(settings) != 1:
+        raise ValueError("the runs of one batch must have the same settings apart from their seeds")
+    outs = [Path(o) for o in outs]
+    checkpoints = [Path(c) if c else o.with_name(o.name + ".checkpoint.nc") for o, c in zip(outs, checkpoints)]
+    for out, checkpoint in zip(outs, checkpoints):
+        if out.resolve() == checkpoint.resolve():
+            raise ValueError(f"the output and the checkpoint are the same file ({out}): give the checkpoint another path")
+    files = [p.resolve() for p in outs + checkpoints]
+    shared = sorted({str(p) for p in files if files.count(p) > 1})
+    if shared:
+        raise ValueError(f"runs of one batch share a file: {', '.join(shared)}")
+    return outs, checkpoints
+
+
+def evolve_runs(cfgs, outs, checkpoints=None, log=None, workflow_config=None, progress=None) -> list[Path]:
+    """Evolve several runs as one program: every generation, all runs' populations are evaluated in one batch.
+
+    The runs differ in their seed only.  Each keeps its own GA state, its own
+    trials and random stream, checkpoint and output, exactly those of
+    :func:`evolve` run on it alone: run r of a batch is bitwise run r evolved
+    by itself (the engine's rows do not depend on what else is in the batch),
+    so the GA stays one ask/tell loop per run, mapped over the runs.  Each
+    run resumes from its own checkpoint, wherever it stands; runs that are
+    already finished drop out of the batch.
+    """
+    from .evaluate import mean_fitness_sets
+
+    cfgs = list(cfgs)
+    outs, checkpoints = _check_batch(cfgs, list(outs), list(checkpoints or [None] * len(cfgs)))
     default_log = log is None
     log = log or (lambda line: print(line, flush=True))
-    params = cfg.ga_params()
-    # Temporaries a killed earlier attempt of this run left behind (io.atomic_path names them .NAME.*.tmp).
-    for path in (out, checkpoint):
-        for stale in path.parent.glob(f".{path.name}.*.tmp"):
-            stale.unlink(missing_ok=True)
-    loaded = load_checkpoint(cfg, checkpoint)
-    if loaded:
-        state, history, evaluated, fitness = loaded
-        log(f"resuming seed {cfg.seed} from {checkpoint} at generation {state.generation}")
-    else:
-        state, history, evaluated, fitness = ga.init(params, cfg.seed), History(), None, None
-    provenance_config = {"evolution": cfg.as_dict(), "workflow": workflow_config or {}}
-
-    def save_checkpoint():
-        io.write_dataset(_checkpoint_dataset(cfg, state, history, evaluated, fitness), checkpoint,
-                         config=provenance_config, seed=cfg.seed, before_commit=_checkpoint_pause)
+    params = cfgs[0].ga_params()
+    generations = cfgs[0].generations
+    runs = []
+    for cfg, out, checkpoint in zip(cfgs, outs, checkpoints):
+        # Temporaries a killed earlier attempt of this run left behind (io.atomic_path names them .NAME.*.tmp).
+        for path in (out, checkpoint):
+            for stale in path.parent.glob(f".{path.name}.*.tmp"):
+                stale.unlink(missing_ok=True)
+        loaded = load_checkpoint(cfg, checkpoint)
+        if loaded:
+            log(f"resuming seed {cfg.seed} from {checkpoint} at generation {loaded[0].generation}")
+        else:
+            loaded = ga.init(params, cfg.seed), History(), None, None
+        runs.append(_Run(cfg, out, checkpoint, *loaded))
+    provenance = {"workflow": workflow_config or {}}
 
     bar = None
     if progress is None:
@@ -282,34 +318,59 @@ def evolve(cfg: EvolutionConfig, out, checkpoint=None, log=None, workflow_config
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=cfg.generations, initial=state.generation, desc=f"seed {cfg.seed}", unit="gen")
+        desc = f"seed {cfgs[0].seed}" if len(cfgs) == 1 else f"{len(cfgs)} runs"
+        bar = tqdm(total=generations * len(runs), initial=sum(r.state.generation for r in runs), desc=desc, unit="gen")
         if default_log:  # print the log lines above the bar, not through it
             log = lambda line: tqdm.write(line, file=sys.stdout)  # noqa: E731
+    prefix = (lambda run: "") if len(runs) == 1 else (lambda run: f"seed {run.cfg.seed} ")
     started, done_here = time.perf_counter(), 0
-    while state.generation < cfg.generations:
+    while True:
+        active = [r for r in runs if r.state.generation < generations]
+        if not active:
+            break
         t0 = time.perf_counter()
-        evaluated = ga.ask(params, state)
-        fitness = mean_fitness(evaluated, generation_trials(cfg, state.generation), cfg.noise_scale)
-        history.add(evaluated, fitness)
-        gen = state.generation
-        state = ga.tell(params, state, fitness)
+        populations = [ga.ask(params, r.state) for r in active]
+        fitness = mean_fitness_sets([(pop, generation_trials(r.cfg, r.state.generation)) for r, pop in zip(active, populations)],
+                                    cfgs[0].noise_scale)
         done_here += 1
+        step = time.perf_counter() - t0
         per_gen = (time.perf_counter() - started) / done_here
-        eta = per_gen * (cfg.generations - state.generation)
-        log(
-            f"generation {gen + 1}/{cfg.generations} best {history.best[-1]:.3f} mean {history.mean[-1]:.3f} "
-            f"s/gen {time.perf_counter() - t0:.3f} ETA {_hms(eta)}"
-        )
-        if bar is not None:
-            bar.update(1)
-        if state.generation % cfg.checkpoint_every == 0 or state.generation == cfg.generations:
-            save_checkpoint()
+        eta = per_gen * (generations - min(r.state.generation for r in active) - 1)
+        for run, pop, fit in zip(active, populations, fitness):
+            run.evaluated, run.fitness = pop, fit
+            run.history.add(pop, fit)
+            gen = run.state.generation
+            run.state = ga.tell(params, run.state, fit)
+            log(
+                f"{prefix(run)}generation {gen + 1}/{generations} best {run.history.best[-1]:.3f} "
+                f"mean {run.history.mean[-1]:.3f} s/gen {step:.3f} ETA {_hms(eta)}"
+            )
+            if bar is not None:
+                bar.update(1)
+            if run.state.generation % run.cfg.checkpoint_every == 0 or run.state.generation == generations:
+                io.write_dataset(_checkpoint_dataset(run.cfg, run.state, run.history, run.evaluated, run.fitness),
+                                 run.checkpoint, config={"evolution": run.cfg.as_dict(), **provenance},
+                                 seed=run.cfg.seed, before_commit=_checkpoint_pause)
     if bar is not None:
         bar.close()
-    ds = run_dataset(cfg, history, evaluated, fitness)
-    io.write_dataset(ds, out, config=provenance_config, seed=cfg.seed)
-    log(f"wrote {out}")
-    return out
+    for run in runs:
+        ds = run_dataset(run.cfg, run.history, run.evaluated, run.fitness)
+        io.write_dataset(ds, run.out, config={"evolution": run.cfg.as_dict(), **provenance}, seed=run.cfg.seed)
+        log(f"wrote {run.out}")
+    return [r.out for r in runs]
+
+
+@dataclass
+class _Run:
+    """One run of a batch: its settings, files, GA state, history and last evaluated generation."""
+
+    cfg: EvolutionConfig
+    out: Path
+    checkpoint: Path
+    state: ga.GAState
+    history: History
+    evaluated: np.ndarray | None
+    fitness: np.ndarray | None
 
 
 def combine(run_paths, out, workflow_config=None) -> Path:
@@ -339,12 +400,13 @@ def combine(run_paths, out, workflow_config=None) -> Path:
 
 
 def register(sub):
-    p = sub.add_parser("evolve", help="run (or resume) one evolutionary run")
+    p = sub.add_parser("evolve", help="run (or resume) one evolutionary run, or several as one program")
     defaults = EvolutionConfig(seed=1, generations=10_000)
-    p.add_argument("--seed", type=int, required=True)
+    p.add_argument("--seed", type=int, nargs="+", required=True,
+                   help="the run's seed; several seeds evolve their runs together, in one batch (evolution.batch_runs)")
     p.add_argument("--generations", type=int, default=defaults.generations)
-    p.add_argument("--out", required=True, help="output netCDF file")
-    p.add_argument("--checkpoint", default=None, help="checkpoint file (default: OUT.checkpoint.nc)")
+    p.add_argument("--out", nargs="+", required=True, help="output netCDF file, one per seed")
+    p.add_argument("--checkpoint", nargs="+", default=None, help="checkpoint file, one per seed (default: OUT.checkpoint.nc)")
     for field in ("population", "n_parents", "copies", "theta_n", "trials_per_duplet", "checkpoint_every"):
         p.add_argument("--" + field.replace("_", "-"), type=int, default=getattr(defaults, field))
     for field in ("mutation_rate", "mutation_sigma", "noise_scale"):
@@ -372,19 +434,25 @@ def _run_cli(args):
     from .config import check_section
 
     parser = args._parser
-    out = writable_output(parser, args.out)
-    checkpoint = writable_output(parser, args.checkpoint) if args.checkpoint else None
-    if checkpoint is not None and out.resolve() == checkpoint.resolve():
-        parser.error(f"--out and --checkpoint are the same file ({out}); the checkpoint needs a path of its own")
+    n = len(args.seed)
+    if len(args.out) != n or (args.checkpoint is not None and len(args.checkpoint) != n):
+        parser.error(f"{n} seed(s) need as many --out files{' and --checkpoint files' if args.checkpoint else ''}, "
+                     f"got {len(args.out)}{f' and {len(args.checkpoint)}' if args.checkpoint else ''}")
+    outs = [writable_output(parser, o) for o in args.out]
+    checkpoints = [writable_output(parser, c) for c in args.checkpoint] if args.checkpoint else [None] * n
+    for out, checkpoint in zip(outs, checkpoints):
+        if checkpoint is not None and out.resolve() == checkpoint.resolve():
+            parser.error(f"--out and --checkpoint are the same file ({out}); the checkpoint needs a path of its own")
     settings = {name: getattr(args, name) for name in EvolutionConfig.__dataclass_fields__ if name != "seed"}
     try:
         check_section("evolution", settings)  # the workflow schema's ranges, e.g. theta_n <= 360
-        cfg = EvolutionConfig(seed=args.seed, **settings)
+        cfgs = [EvolutionConfig(seed=seed, **settings) for seed in args.seed]
+        _check_batch(cfgs, outs, checkpoints)
     except ValueError as exc:  # ConfigError is one
         parser.error(str(exc))
     try:
-        evolve(cfg, out, checkpoint, workflow_config=load_workflow_config(args.workflow_config),
-               progress=False if args.no_progress else None)
+        evolve_runs(cfgs, outs, checkpoints, workflow_config=load_workflow_config(args.workflow_config),
+                    progress=False if args.no_progress else None)
     except CheckpointError as exc:  # a checkpoint of another configuration, or an inconsistent one
         print(f"error: {exc}", file=sys.stderr)
         return 1

@@ -11,6 +11,7 @@ evolution:
   trials_per_duplet: 4   # 10 duplets x 4 = 40 trials
   noise_scale: 1.0
   checkpoint_every: 100
+  batch_runs: false      # true: all runs in one job, evaluated together (same results; README, Measured performance)
 selection:
   first_generation: 5000
   stride: 1              # every generation of the second half, as in the paper

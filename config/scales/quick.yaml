@@ -14,6 +14,7 @@ evolution:
   trials_per_duplet: 4
   noise_scale: 1.0
   checkpoint_every: 100
+  batch_runs: false      # true: all runs in one job, evaluated together (same results; README, Measured performance)
 selection:
   first_generation: 1000
   stride: 20

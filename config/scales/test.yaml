@@ -11,6 +11,7 @@ evolution:
   trials_per_duplet: 4
   noise_scale: 1.0
   checkpoint_every: 2
+  batch_runs: false      # true: all runs in one job, evaluated together (same results; README, Measured performance)
 selection:
   first_generation: 3
   stride: 1

@@ -4,6 +4,8 @@
 # Snakemake itself was killed) rewrites the output from it at once, and a
 # larger `generations` extends the run from where it ended.  Its name carries
 # a digest of the settings it depends on, so other settings start afresh.
+# With `evolution.batch_runs: true` one job (evolve_runs) evolves all runs
+# together, with the same checkpoints and bitwise the same run files.
 EVO = config["evolution"]
 RUN_SEEDS = list(range(1, EVO["runs"] + 1))
 
@@ -30,6 +32,33 @@ rule evolve:
     shell:
         "{params.sbotlab} evolve --seed {wildcards.seed} --out {output} --checkpoint {params.checkpoint} "
         "{params.knobs} --no-progress --workflow-config {params.config_json} > {log} 2>&1"
+
+
+if EVO["batch_runs"]:
+
+    ruleorder: evolve_runs > evolve
+
+    rule evolve_runs:
+        output:
+            expand(f"{DATA}/runs/run{{seed}}.nc", seed=RUN_SEEDS),
+        log:
+            f"{LOGS}/evolve/runs.log",
+        benchmark:
+            f"{BENCH}/evolve/runs.tsv"
+        params:
+            **COMMON,
+            knobs=evolve_knobs(EVO),
+            seeds=" ".join(map(str, RUN_SEEDS)),
+            checkpoints=" ".join(f"{DATA}/checkpoints/run{s}-{checkpoint_tag(EVO)}.nc" for s in RUN_SEEDS),
+        threads: 1
+        conda:
+            conda_env
+        resources:
+            runtime=max(10, int(len(RUN_SEEDS) * EVO["generations"] * 0.6 / 60 * 2)),
+            mem_mb=2000 + 100 * len(RUN_SEEDS),
+        shell:
+            "{params.sbotlab} evolve --seed {params.seeds} --out {output} --checkpoint {params.checkpoints} "
+            "{params.knobs} --no-progress --workflow-config {params.config_json} > {log} 2>&1"
 
 
 rule evolution_combined:

@@ -45,7 +45,7 @@ properties:
   evolution:
     type: object
     additionalProperties: false
-    required: [runs, generations, population, n_parents, copies, mutation_rate, mutation_sigma, theta_n, trials_per_duplet, noise_scale, checkpoint_every]
+    required: [runs, generations, population, n_parents, copies, mutation_rate, mutation_sigma, theta_n, trials_per_duplet, noise_scale, checkpoint_every, batch_runs]
     properties:
       runs: {$ref: "#/$defs/count", description: "evolutionary runs, seeded 1..runs"}
       generations: {$ref: "#/$defs/count"}
@@ -58,6 +58,9 @@ properties:
       trials_per_duplet: {$ref: "#/$defs/count"}
       noise_scale: {type: number, minimum: 0}
       checkpoint_every: {$ref: "#/$defs/count"}
+      batch_runs:
+        type: boolean
+        description: "evolve all runs in one job, their populations evaluated in one batch each generation (bitwise the same runs; the GPU path); false: one job per run"
   selection:
     type: object
     additionalProperties: false

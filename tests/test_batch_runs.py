@@ -1,0 +1,142 @@
+"""Batched runs (evolution.batch_runs): R runs evolved as one program equal each run evolved alone, bitwise."""
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sbotlab import config as cfg
+from sbotlab import evaluate, evolve, io
+
+from test_evolve import CLI_SMALL, SMALL, _cli, _kill_when
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _quiet(line):
+    pass
+
+
+def _test_scale_settings(generations=None):
+    evo = cfg.resolve({"scale": "test"}, scales_dir=REPO / "config" / "scales")["evolution"]
+    settings = {k: evo[k] for k in evolve.EvolutionConfig.__dataclass_fields__ if k != "seed"}
+    if generations is not None:
+        settings["generations"] = generations
+    return evo["runs"], settings
+
+
+def _assert_same_files(a, b):
+    for pa, pb in zip(a, b):
+        assert io.dataset_digest(pa) == io.dataset_digest(pb), (pa, pb)
+
+
+def test_trial_sets_in_one_batch_equal_each_set_alone():
+    """Rows of several populations x trial sets, sharing the working batch, are bitwise their own batch's rows."""
+    rng = np.random.default_rng(0)
+    from sbotlab import orientations
+
+    sets = [(rng.uniform(-10, 10, (g, 263)).astype(np.float32),
+             evaluate.make_trials(seed, orientations.duplets(4), 4, stream=(0,)))
+            for seed, g in ((1, 100), (2, 100), (3, 7))]
+    together = evaluate.run_trial_sets(sets)
+    for (g, t), raw in zip(sets, together):
+        alone = evaluate.run_trials(g, t)
+        for name in evaluate.RESULT_FIELDS:
+            np.testing.assert_array_equal(raw[name], alone[name], err_msg=name)
+
+
+def test_batched_runs_equal_separate_runs_at_the_test_scale(tmp_path):
+    """The test scale's runs (population 100 x 40 trials: a generation of two runs fills two working batches)."""
+    runs, settings = _test_scale_settings()
+    cfgs = [evolve.EvolutionConfig(seed=s, **settings) for s in range(1, runs + 1)]
+    alone = [evolve.evolve(c, tmp_path / f"alone{c.seed}.nc", log=_quiet, progress=False) for c in cfgs]
+    lines = []
+    batched = evolve.evolve_runs(cfgs, [tmp_path / f"batch{c.seed}.nc" for c in cfgs], log=lines.append,
+                                 progress=False)
+    _assert_same_files(alone, batched)
+    _assert_same_files([p.with_name(p.name + ".checkpoint.nc") for p in alone],
+                       [p.with_name(p.name + ".checkpoint.nc") for p in batched])
+    gens = [ln for ln in lines if " generation " in ln]
+    assert len(gens) == runs * settings["generations"] and gens[0].startswith("seed 1 generation 1/")
+
+
+def test_a_batch_resumes_runs_that_stand_at_different_generations(tmp_path):
+    """Run 1 already further than run 2 (its checkpoint from a longer job): the batch finishes both, bitwise."""
+    cfgs = [evolve.EvolutionConfig(seed=s, generations=6, **SMALL) for s in (5, 6, 7)]
+    alone = [evolve.evolve(c, tmp_path / f"alone{c.seed}.nc", log=_quiet, progress=False) for c in cfgs]
+    outs = [tmp_path / f"batch{c.seed}.nc" for c in cfgs]
+    evolve.evolve(evolve.EvolutionConfig(seed=5, generations=4, **SMALL), outs[0], log=_quiet, progress=False)
+    evolve.evolve(evolve.EvolutionConfig(seed=7, generations=6, **SMALL), outs[2], log=_quiet, progress=False)
+    lines = []
+    evolve.evolve_runs(cfgs, outs, log=lines.append, progress=False)
+    assert "resuming seed 5" in "\n".join(lines) and "at generation 4" in "\n".join(lines)
+    assert not any(ln.startswith("seed 7 generation") for ln in lines)  # finished: it only rewrites its output
+    _assert_same_files(alone, outs)
+
+
+@pytest.mark.parametrize("when", ["after_checkpoint", "during_checkpoint_write"])
+def test_batched_job_killed_and_resumed_equals_separate_runs(tmp_path, when):
+    seeds = (3, 4)
+    alone = [evolve.evolve(evolve.EvolutionConfig(seed=s, generations=8, **SMALL), tmp_path / f"alone{s}.nc",
+                           log=_quiet, progress=False) for s in seeds]
+    outs = [tmp_path / f"run{s}.nc" for s in seeds]
+    ckpts = [tmp_path / f"ckpt{s}.nc" for s in seeds]
+    args = ["evolve", "--seed", *map(str, seeds), "--generations=8", "--out", *map(str, outs),
+            "--checkpoint", *map(str, ckpts), "--no-progress", *CLI_SMALL]
+    if when == "during_checkpoint_write":
+        # Checkpoints are written run by run; the job dies while run 4's second one is being
+        # written, so run 3 stands at generation 4 and run 4 at generation 2.
+        first = _kill_when(_cli(*args, env={"SBOTLAB_TEST_CHECKPOINT_DELAY": "1"}), "checkpoint-writing", occurrence=4)
+        assert [io.open_dataset(c).attrs["next_generation"] for c in ckpts] == [4, 2]
+    else:
+        first = _kill_when(_cli(*args), "seed 4 generation 5/8")
+        assert [io.open_dataset(c).attrs["next_generation"] for c in ckpts] == [4, 4]
+    assert "wrote" not in first and not any(o.exists() for o in outs)
+    resumed = _cli(*args)
+    log = resumed.communicate(timeout=300)[0]
+    assert resumed.returncode == 0, log
+    assert "resuming seed 3" in log and "resuming seed 4" in log
+    _assert_same_files(alone, outs)
+    _assert_same_files([p.with_name(p.name + ".checkpoint.nc") for p in alone], ckpts)
+    assert not list(tmp_path.glob(".*.tmp")), "the resumed job clears the killed attempt's temporaries"
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--seed", "1", "2", "--out", "a.nc"], "2 seed(s) need as many --out files"),
+        (["--seed", "1", "1", "--out", "a.nc", "b.nc"], "runs share a seed: 1"),
+        (["--seed", "1", "2", "--out", "a.nc", "a.nc"], "share a file"),
+        (["--seed", "1", "2", "--out", "a.nc", "b.nc", "--checkpoint", "c.nc"], "and --checkpoint files"),
+    ],
+)
+def test_cli_refuses_a_batch_that_does_not_fit_together(tmp_path, args, message):
+    proc = subprocess.run([sys.executable, "-m", "sbotlab", "evolve", "--generations=1", *args], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    assert message in proc.stderr
+    assert not list(tmp_path.glob("*.nc"))
+
+
+def test_batch_runs_keeps_the_checkpoint_tag():
+    evo = cfg.resolve({"scale": "test"}, scales_dir=REPO / "config" / "scales")["evolution"]
+    assert evo["batch_runs"] is False  # the scale files hold the default
+    assert cfg.checkpoint_tag({**evo, "batch_runs": True}) == cfg.checkpoint_tag(evo)
+    assert cfg.checkpoint_tag({**evo, "mutation_rate": 0.5}) != cfg.checkpoint_tag(evo)
+
+
+def _jobs(extra=()):
+    from sbotlab.estimate import snakemake_jobs
+
+    return snakemake_jobs("test", REPO, extra=extra)
+
+
+def test_dag_has_one_evolution_job_when_runs_are_batched():
+    runs = cfg.resolve({"scale": "test"}, scales_dir=REPO / "config" / "scales")["evolution"]["runs"]
+    default = _jobs()
+    assert default["evolve"] == runs and "evolve_runs" not in default
+    batched = _jobs(("evolution={batch_runs: true}",))
+    assert batched["evolve_runs"] == 1 and "evolve" not in batched
+    assert batched["evolution_combined"] == default["evolution_combined"] == 1
