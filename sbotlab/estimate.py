@@ -2,25 +2,32 @@
 
 The estimate multiplies measured unit costs by the work each job does:
 
-- the engine's steady seconds per trial-step (wall and CPU time) and its compilation
-  time, measured on an evolution-sized batch of random genotypes (their
-  trials last longer than evolved controllers' do, so this errs long);
-- the start-up of one job (a fresh Python that imports sbotlab, JAX,
-  xarray and matplotlib), measured in a subprocess;
+- the engine's steady seconds per trial-step (wall and CPU time), measured on
+  an evolution-sized batch of random genotypes (their trials last longer
+  than evolved controllers' do, so this errs long);
+- the fixed cost of a job of each kind, measured by running real sbotlab
+  commands of that kind at a tiny size, each in a fresh process as Snakemake
+  runs them: an engine job (``sbotlab evolve`` of one generation of 10
+  genotypes: start-up, JAX, compilation, datasets written), a data job
+  (``sbotlab evolution-combine`` on its output) and a figure job
+  (``sbotlab evolution-figures`` on that);
 - the execution of one book chapter (a Jupyter kernel running a minimal
   notebook through ``sbotlab.book execute``), measured in a subprocess.
 
 The jobs come from Snakemake's own dry run of the scale (``--forceall -n``),
-so every rule is counted as often as it runs.  A job of an engine rule costs
-start-up + compilation + its trial-steps at the measured rate; any other job
-costs start-up (a chapter: the chapter sample).  Raced selection runs a
-fraction of the exhaustive member-trials; that fraction is read from a
-selection dataset measured at some scale (``--racing-from``), or else the
-exhaustive cost is used and the output says so.  Wall time on ``cores``
-cores: for each rule, the larger of its longest job and its total over
-``cores``, summed over rules.  The projection uses wall times, so it
-describes the machine as loaded while it measured; a second projection
-uses the engine's CPU time instead (the cores to themselves).
+so every rule is counted as often as it runs; a reconstruction variant's
+rule (``variant_*``) costs what the rule it reuses costs.  A job of an
+engine rule costs the engine job's fixed cost plus its trial-steps at the
+measured rate; a figure or data job its kind's fixed cost; a chapter the
+chapter sample.  Raced selection runs a fraction of the exhaustive
+member-trials; that fraction is read from a selection dataset measured at
+some scale (``--racing-from``), or else the exhaustive cost is used and the
+output says so.  Wall time on ``cores`` cores: for each rule, the larger of
+its longest job and its total over ``cores``, summed over rules.  The
+projection uses wall times, so it describes the machine as loaded while it
+measured; a second projection uses CPU times throughout (the cores to
+themselves), and ``job_cpu_seconds`` is the CPU time of all jobs together,
+comparable with the ``cpu_time`` of Snakemake's benchmark files.
 """
 from __future__ import annotations
 
@@ -35,9 +42,13 @@ from pathlib import Path
 
 import numpy as np
 
-STARTUP_CODE = (
-    "import sbotlab.cli, sbotlab.evaluate, xarray, matplotlib; matplotlib.use('Agg'); import matplotlib.pyplot as plt\n"
-    "fig, ax = plt.subplots(); ax.plot(range(100)); fig.savefig('{png}'); fig.savefig('{pdf}')"
+# The job samples: real commands at a tiny size, run one after the other in a fresh folder.
+_TINY_EVOLUTION = ["--generations", "1", "--population", "10", "--n-parents", "2", "--copies", "5",
+                   "--theta-n", "2", "--trials-per-duplet", "1", "--checkpoint-every", "1", "--no-progress"]
+JOB_SAMPLES = (
+    ("engine_job", ["evolve", "--seed", "1", "--out", "run1.nc", "--checkpoint", "ckpt1.nc", *_TINY_EVOLUTION]),
+    ("data_job", ["evolution-combine", "run1.nc", "--out", "evolution.nc"]),
+    ("figure_job", ["evolution-figures", "evolution.nc", "--curves", "curves.png", "--table", "table.png"]),
 )
 NOTEBOOK = """---
 jupytext:
@@ -60,10 +71,21 @@ ax.plot(np.arange(100))
 book.show_figure(fig, "a sample figure")
 ```
 """
-# Rules whose jobs run the engine, and the trial-steps one job runs (L: mean trial length).
-ENGINE_RULES = ("evolve", "select_chunk", "posteval", "noise_sweep", "phases", "traces", "snapshots",
-                "book_engine_speed")
+# Rules whose jobs run the engine, figure rules, and chapters; any other rule is a data job.
+# A variant's rule (variant_<rule>) is costed as <rule>.
+ENGINE_RULES = ("evolve", "evolve_runs", "select_chunk", "posteval", "noise_sweep", "noise_breakdown", "phases",
+                "traces", "snapshots", "pool_roles", "book_engine_speed")
+FIGURE_RULES = ("evolution_figures", "selection_figure", "posteval_figure", "fig3", "trial_gif", "noise_figure",
+                "phases_figures", "variants_figure")
 NOTEBOOK_RULES = ("book_notebook", "book")
+VARIANT_PREFIX = "variant_"
+
+
+def base_rule(rule: str) -> str:
+    """The rule a variant's rule reuses (variant_evolve -> evolve, variant_evolve_runs_<name> -> evolve_runs)."""
+    if rule.startswith(VARIANT_PREFIX + "evolve_runs_"):
+        return "evolve_runs"
+    return rule[len(VARIANT_PREFIX):] if rule.startswith(VARIANT_PREFIX) else rule
 
 
 def _pairs(theta_n: int) -> int:
@@ -79,8 +101,13 @@ def pool_size(config: dict, pooled_runs: int) -> int:
 def job_trials(rule: str, config: dict, pooled_runs: int, racing_fraction: float) -> float:
     """Trials one job of ``rule`` simulates (multiply by the mean trial length for trial-steps)."""
     ev, sel, pe, ns, ph = (config[k] for k in ("evolution", "selection", "posteval", "noise", "phases"))
+    rule = base_rule(rule)
     if rule == "evolve":
         return int(ev["generations"]) * int(ev["population"]) * _pairs(int(ev["theta_n"])) * int(ev["trials_per_duplet"])
+    if rule == "evolve_runs":  # all runs in one job
+        return int(ev["runs"]) * job_trials("evolve", config, pooled_runs, racing_fraction)
+    if rule == "pool_roles":  # the top pool members, each on the post-evaluation's trials
+        return int(config["pool_roles"]["top"]) * job_trials("posteval", config, pooled_runs, racing_fraction)
     if rule == "select_chunk":
         n = _pairs(int(sel["theta_n"])) * int(sel["trials_per_duplet"])
         fraction = racing_fraction if sel.get("method", "exhaustive") == "racing" else 1.0
@@ -89,6 +116,8 @@ def job_trials(rule: str, config: dict, pooled_runs: int, racing_fraction: float
         return _pairs(int(pe["theta_n"])) * int(pe["trials_per_duplet"])
     if rule == "noise_sweep":
         return len(ns["levels"]) * 3 * int(ns["trials"])  # three trial conditions per level
+    if rule == "noise_breakdown":
+        return len(ns["levels"]) * 4 * int(ns["trials"])  # four noise sources switched per level
     if rule == "phases":
         return int(ph["trials"])
     return 0.0  # recording a handful of trials: start-up and compilation dominate
@@ -141,26 +170,38 @@ def measure_engine(repeats: int = 3, seed: int = 0) -> dict:
     }
 
 
-def measure_startup(repeats: int = 2) -> float:
-    """One job's start-up: imports, and one figure saved as PNG and PDF."""
-    times = []
+def _child_cpu() -> float:
+    import resource
+
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def measure_jobs(repeats: int = 2) -> dict:
+    """Wall and CPU seconds of one job of each kind (JOB_SAMPLES): median over ``repeats`` fresh folders."""
+    times = {name: [] for name, _ in JOB_SAMPLES}
     for _ in range(repeats):
         with tempfile.TemporaryDirectory() as tmp:
-            code = STARTUP_CODE.format(png=Path(tmp) / "f.png", pdf=Path(tmp) / "f.pdf")
-            t0 = time.perf_counter()
-            subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)
-            times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+            for name, args in JOB_SAMPLES:
+                t0, c0 = time.perf_counter(), _child_cpu()
+                subprocess.run([sys.executable, "-m", "sbotlab", *args], cwd=tmp, check=True, capture_output=True)
+                times[name].append((time.perf_counter() - t0, _child_cpu() - c0))
+    out = {}
+    for name, ts in times.items():
+        out[f"{name}_s"] = statistics.median(t[0] for t in ts)
+        out[f"{name}_cpu_s"] = statistics.median(t[1] for t in ts)
+    return out
 
 
-def measure_notebook(root=".") -> float:
+def measure_notebook(root=".") -> tuple[float, float]:
+    """Wall and CPU seconds of executing the minimal chapter (its kernel included)."""
     with tempfile.TemporaryDirectory() as tmp:
         src, out = Path(tmp) / "sample.md", Path(tmp) / "sample.ipynb"
         src.write_text(NOTEBOOK)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), _child_cpu()
         subprocess.run([sys.executable, "-m", "sbotlab.book", "execute", str(src), str(out), "--scale", "test",
                         "--root", str(Path(root).resolve())], check=True, capture_output=True)
-        return time.perf_counter() - t0
+        return time.perf_counter() - t0, _child_cpu() - c0
 
 
 def racing_fraction_from(path) -> float | None:
@@ -173,26 +214,39 @@ def racing_fraction_from(path) -> float | None:
         return float(ds["trials_evaluated"].sum()) / (ds.sizes["member"] * int(ds.attrs["n_trials"]))
 
 
+def job_kind(rule: str) -> str:
+    rule = base_rule(rule)
+    if rule in NOTEBOOK_RULES:
+        return "notebook"
+    if rule in ENGINE_RULES:
+        return "engine_job"
+    return "figure_job" if rule in FIGURE_RULES else "data_job"
+
+
 def project(config: dict, jobs: dict, unit: dict, cores: int, pooled_runs: int, racing_fraction: float) -> dict:
     """Per-rule job seconds and the projected wall time on ``cores`` cores."""
     rows = {}
     for rule, n in sorted(jobs.items()):
         if rule == "all":
             continue
-        if rule in NOTEBOOK_RULES:
-            per_job = unit["notebook_s"]
-        elif rule in ENGINE_RULES:
+        kind = job_kind(rule)
+        per_job = unit[f"{kind}_s"]
+        if kind == "engine_job":
             trials = job_trials(rule, config, pooled_runs, racing_fraction)
-            per_job = unit["startup_s"] + unit["compile_s"] + trials * unit["mean_trial_steps"] * unit["s_per_trial_step"]
-        else:
-            per_job = unit["startup_s"]
-        rows[rule] = {"jobs": n, "seconds_per_job": per_job, "job_seconds": n * per_job,
+            per_job += trials * unit["mean_trial_steps"] * unit["s_per_trial_step"]
+        rows[rule] = {"jobs": n, "kind": kind, "seconds_per_job": per_job, "job_seconds": n * per_job,
                       "wall_s": max(per_job, n * per_job / cores)}
     return {
         "rules": rows,
         "job_seconds": sum(r["job_seconds"] for r in rows.values()),
         "wall_s": sum(r["wall_s"] for r in rows.values()),
     }
+
+
+def cpu_unit(unit: dict) -> dict:
+    """The unit costs in CPU seconds: the engine and every job kind with the cores to themselves."""
+    return {**unit, "s_per_trial_step": unit["cpu_s_per_trial_step"],
+            **{f"{k}_s": unit[f"{k}_cpu_s"] for k in ("engine_job", "data_job", "figure_job", "notebook")}}
 
 
 def _hours(s: float) -> str:
@@ -212,7 +266,8 @@ def estimate(scale: str, cores: int = 2, pooled_runs: int | None = None, racing_
         f = racing_fraction_from(racing_from)
         if f is not None:
             fraction, source = f, f"racing ran {f:.1%} of the exhaustive member-trials in {racing_from}"
-    unit = {**measure_engine(), "startup_s": measure_startup(), "notebook_s": measure_notebook(root)}
+    notebook_s, notebook_cpu_s = measure_notebook(root)
+    unit = {**measure_engine(), **measure_jobs(), "notebook_s": notebook_s, "notebook_cpu_s": notebook_cpu_s}
     jobs = snakemake_jobs(scale, root)
     result = {
         "scale": scale, "cores": cores, "pooled_runs": pooled_runs, "racing_fraction": fraction,
@@ -222,9 +277,11 @@ def estimate(scale: str, cores: int = 2, pooled_runs: int | None = None, racing_
     }
     exhaustive = project(config, jobs, unit, cores, pooled_runs, 1.0)
     result["wall_s_exhaustive"] = exhaustive["wall_s"]
-    # The engine at its CPU time: what the same jobs would take with the cores to themselves.
-    idle = {**unit, "s_per_trial_step": unit["cpu_s_per_trial_step"]}
-    result["wall_s_engine_cpu"] = project(config, jobs, idle, cores, pooled_runs, fraction)["wall_s"]
+    # CPU times throughout: what the same jobs would take with the cores to themselves.
+    idle = cpu_unit(unit)
+    at_cpu = project(config, jobs, idle, cores, pooled_runs, fraction)
+    result["wall_s_engine_cpu"] = at_cpu["wall_s"]
+    result["job_cpu_seconds"] = at_cpu["job_seconds"]
     result["wall_s_exhaustive_engine_cpu"] = project(config, jobs, idle, cores, pooled_runs, 1.0)["wall_s"]
     return result
 
@@ -234,8 +291,10 @@ def format_estimate(r: dict) -> str:
     lines = [
         f"scale {r['scale']} on {r['cores']} cores ({r['cpu']})",
         f"measured: {u['ns_per_executed_trial_step']:.0f} ns per executed trial-step, mean trial "
-        f"{u['mean_trial_steps']:.0f} steps, compilation {u['compile_s']:.1f} s, job start-up {u['startup_s']:.1f} s, "
-        f"book chapter {u['notebook_s']:.1f} s",
+        f"{u['mean_trial_steps']:.0f} steps, compilation {u['compile_s']:.1f} s; one job (wall / CPU): "
+        f"engine {u['engine_job_s']:.1f} / {u['engine_job_cpu_s']:.1f} s, figure {u['figure_job_s']:.1f} / "
+        f"{u['figure_job_cpu_s']:.1f} s, data {u['data_job_s']:.1f} / {u['data_job_cpu_s']:.1f} s, "
+        f"book chapter {u['notebook_s']:.1f} / {u['notebook_cpu_s']:.1f} s",
         f"selection pool from {r['pooled_runs']} run(s); {r['racing_source']}",
         "",
         f"{'rule':<24}{'jobs':>6}{'s per job':>14}{'wall':>12}",
@@ -247,8 +306,9 @@ def format_estimate(r: dict) -> str:
         f"projected wall time: {_hours(r['wall_s'])} (selection.method: {r['selection_method']}); "
         f"with exhaustive selection: {_hours(r['wall_s_exhaustive'])}; "
         f"job time in all {_hours(r['job_seconds'])}",
-        f"with the engine at its CPU time ({u['cpu_s_per_trial_step'] * 1e9:.0f} ns per trial-step, i.e. cores not "
-        f"shared with other work): {_hours(r['wall_s_engine_cpu'])}; exhaustive {_hours(r['wall_s_exhaustive_engine_cpu'])}",
+        f"at CPU times ({u['cpu_s_per_trial_step'] * 1e9:.0f} ns per trial-step, i.e. cores not "
+        f"shared with other work): {_hours(r['wall_s_engine_cpu'])}; exhaustive {_hours(r['wall_s_exhaustive_engine_cpu'])}; "
+        f"CPU time of all jobs {_hours(r['job_cpu_seconds'])}",
     ]
     return "\n".join(lines)
 

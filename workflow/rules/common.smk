@@ -8,6 +8,7 @@ import os
 import shlex
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 from snakemake.utils import validate
 
@@ -91,6 +92,19 @@ def evolve_knobs(evo):
         for k in ("generations", "population", "n_parents", "copies", "mutation_rate",
                   "mutation_sigma", "theta_n", "trials_per_duplet", "noise_scale", "checkpoint_every")
     )
+
+
+# One job evolving all runs of an evolution section (evolution.batch_runs: true).
+EVOLVE_RUNS_SHELL = (
+    "{params.sbotlab} evolve --seed {params.seeds} --out {output} --checkpoint {params.checkpoints} "
+    "{params.knobs} --no-progress --workflow-config {params.config_json} > {log} 2>&1"
+)
+
+
+def evolve_runs_resources(evo):
+    """Runtime (minutes) and memory of the one job that evolves all runs of ``evo``."""
+    runs = int(evo["runs"])
+    return {"runtime": max(10, int(runs * evo["generations"] * 0.6 / 60 * 2)), "mem_mb": 2000 + 100 * runs}
 
 
 def select_knobs(sel):

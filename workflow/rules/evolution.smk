@@ -54,11 +54,9 @@ if EVO["batch_runs"]:
         conda:
             conda_env
         resources:
-            runtime=max(10, int(len(RUN_SEEDS) * EVO["generations"] * 0.6 / 60 * 2)),
-            mem_mb=2000 + 100 * len(RUN_SEEDS),
+            **evolve_runs_resources(EVO),
         shell:
-            "{params.sbotlab} evolve --seed {params.seeds} --out {output} --checkpoint {params.checkpoints} "
-            "{params.knobs} --no-progress --workflow-config {params.config_json} > {log} 2>&1"
+            EVOLVE_RUNS_SHELL
 
 
 rule evolution_combined:

@@ -42,6 +42,7 @@ VDATA = f"{DATA}/variants/{{variant}}"
 VLOGS = f"{LOGS}/variants/{{variant}}"
 VBENCH = f"{BENCH}/variants/{{variant}}"
 VARIANT_NAMES = list(VARIANTS)
+BATCHED_VARIANTS = [name for name in VARIANT_NAMES if VARIANTS[name]["evolution"]["batch_runs"]]
 
 # Each variant's resolved config, embedded in its datasets' provenance: written
 # with the main one when the run starts (the Snakefile's onstart), never while parsing.
@@ -68,6 +69,37 @@ use rule evolve as variant_evolve with:
     resources:
         runtime=lambda wc: max(10, int(variant_cfg(wc)["evolution"]["generations"] * 0.6 / 60 * 2)),
         mem_mb=2000,
+    wildcard_constraints:
+        variant="|".join(n for n in VARIANT_NAMES if n not in BATCHED_VARIANTS) or "(?!)",
+
+
+# With evolution.batch_runs, a variant's runs are one job as well: one rule per
+# such variant (its run count fixes the outputs); variant_evolve leaves them alone.
+for _name in BATCHED_VARIANTS:
+    _wc = [SimpleNamespace(variant=_name, seed=s) for s in range(1, VARIANTS[_name]["evolution"]["runs"] + 1)]
+
+    rule:
+        name:
+            f"variant_evolve_runs_{_name}"
+        output:
+            [f"{DATA}/variants/{_name}/runs/run{wc.seed}.nc" for wc in _wc],
+        log:
+            f"{LOGS}/variants/{_name}/evolve/runs.log",
+        benchmark:
+            f"{BENCH}/variants/{_name}/evolve/runs.tsv"
+        params:
+            sbotlab=variant_params()["sbotlab"](_wc[0]),
+            config_json=variant_params()["config_json"](_wc[0]),
+            knobs=evolve_knobs(VARIANTS[_name]["evolution"]),
+            seeds=" ".join(str(wc.seed) for wc in _wc),
+            checkpoints=" ".join(variant_checkpoint(wc) for wc in _wc),
+        threads: 1
+        conda:
+            conda_env
+        resources:
+            **evolve_runs_resources(VARIANTS[_name]["evolution"]),
+        shell:
+            EVOLVE_RUNS_SHELL
 
 
 use rule evolution_combined as variant_evolution_combined with:
