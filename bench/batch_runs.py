@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -62,8 +63,10 @@ def main(argv=None) -> int:
         evolve.evolve_runs(warm, [tmp / f"w{c.seed}.nc" for c in warm], [tmp / f"wc{c.seed}.nc" for c in warm],
                            log=quiet, progress=False)
         for i in range(args.repeats):
-            times["separate"].append(_timed(lambda: separate(i)))
-            times["batched"].append(_timed(lambda: batched(i)))
+            for way, fn in (("separate", separate), ("batched", batched)):
+                times[way].append(_timed(lambda: fn(i)))
+                print(f"repeat {i + 1} {way}: {times[way][-1][0]:.1f} s wall, {times[way][-1][1]:.1f} s CPU",
+                      file=sys.stderr, flush=True)
         same = all(io.dataset_digest(tmp / f"0-s{c.seed}.nc") == io.dataset_digest(tmp / f"0-b{c.seed}.nc") for c in cfgs)
     work = args.runs * args.generations
     result = {"cpu": cpu_model(), "scale": args.scale, "runs": args.runs, "generations": args.generations,

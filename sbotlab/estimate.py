@@ -78,6 +78,8 @@ ENGINE_RULES = ("evolve", "evolve_runs", "select_chunk", "posteval", "noise_swee
 FIGURE_RULES = ("evolution_figures", "selection_figure", "posteval_figure", "fig3", "trial_gif", "noise_figure",
                 "phases_figures", "variants_figure")
 NOTEBOOK_RULES = ("book_notebook", "book")
+# Rules that Snakemake runs itself, in its own process: no job to start.
+LOCAL_RULES = ("all", "workflow_config")
 VARIANT_PREFIX = "variant_"
 
 
@@ -227,7 +229,7 @@ def project(config: dict, jobs: dict, unit: dict, cores: int, pooled_runs: int, 
     """Per-rule job seconds and the projected wall time on ``cores`` cores."""
     rows = {}
     for rule, n in sorted(jobs.items()):
-        if rule == "all":
+        if rule in LOCAL_RULES:
             continue
         kind = job_kind(rule)
         per_job = unit[f"{kind}_s"]

@@ -7,6 +7,10 @@ same 40 trials (the 10 duplets of Theta_4, 4 times each), keyed by
 on equal conditions.  A checkpoint is written atomically every K
 generations; running the same command again after a kill resumes from it,
 and the final dataset is bitwise equal to an uninterrupted run's.
+
+``sbotlab evolve --seed 1 2 3 --out a.nc b.nc c.nc`` evolves several runs as
+one program (``evolution.batch_runs``): each generation evaluates all runs'
+populations in one engine batch, and each run is bitwise the run evolved alone.
 """
 from __future__ import annotations
 

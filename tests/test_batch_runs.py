@@ -134,9 +134,15 @@ def _jobs(extra=()):
 
 
 def test_dag_has_one_evolution_job_when_runs_are_batched():
-    runs = cfg.resolve({"scale": "test"}, scales_dir=REPO / "config" / "scales")["evolution"]["runs"]
+    """One job for the main runs and one per variant; the default keeps one job per run."""
+    test = cfg.resolve({"scale": "test"}, scales_dir=REPO / "config" / "scales")
+    variants = sorted(test["variants"])
     default = _jobs()
-    assert default["evolve"] == runs and "evolve_runs" not in default
+    assert default["evolve"] == test["evolution"]["runs"] and "evolve_runs" not in default
+    assert default["variant_evolve"] == sum(v.get("evolution", {}).get("runs", test["evolution"]["runs"])
+                                            for v in test["variants"].values())
     batched = _jobs(("evolution={batch_runs: true}",))
-    assert batched["evolve_runs"] == 1 and "evolve" not in batched
-    assert batched["evolution_combined"] == default["evolution_combined"] == 1
+    assert batched["evolve_runs"] == 1 and "evolve" not in batched and "variant_evolve" not in batched
+    assert all(batched[f"variant_evolve_runs_{name}"] == 1 for name in variants)
+    same = {k: v for k, v in default.items() if "evolve" not in k}
+    assert {k: v for k, v in batched.items() if "evolve" not in k} == same

@@ -53,21 +53,37 @@ def test_batched_runs_are_one_job_of_all_runs_trials():
     assert estimate.job_trials("evolve_runs", paper, 4, 1.0) == 20 * estimate.job_trials("evolve", paper, 4, 1.0)
 
 
-def _benchmark_seconds(root: Path) -> float:
+def _benchmark_seconds(root: Path, column: str = "s") -> float:
+    """The sum over the test scale's benchmark files of one column: wall seconds (s) or CPU seconds (cpu_time)."""
     total = 0.0
     for path in (root / "benchmarks" / "test").rglob("*.tsv"):
         with open(path) as fh:
             rows = list(csv.DictReader(fh, delimiter="\t"))
-        total += float(rows[-1]["s"])
+        total += float(rows[-1][column])
     return total
 
 
-@pytest.mark.xfail(reason="not yet calibrated: at the test scale fixed per-job costs dominate (figures, GIFs, real "
-                          "chapters), which the start-up and one-chapter samples underestimate; measured once on a "
-                          "heavily shared machine: 230 s projected against 1,948 s in benchmarks/test", strict=False)
-def test_projection_at_the_test_scale_is_within_30_percent_of_the_measured_jobs(e2e_root):
+@pytest.fixture(scope="module")
+def test_scale_estimate(e2e_root):
+    return estimate.estimate("test", cores=2, root=e2e_root)
+
+
+def test_projected_cpu_time_at_the_test_scale_is_within_30_percent_of_the_measured_jobs(e2e_root, test_scale_estimate):
+    """The per-job costs, in CPU time: what a job costs whatever else the machine runs."""
+    measured = _benchmark_seconds(e2e_root, "cpu_time")
+    assert measured > 0
+    r = test_scale_estimate
+    assert r["rules"]["evolve"]["jobs"] == 2 and "book" in r["rules"] and "workflow_config" not in r["rules"]
+    assert abs(r["job_cpu_seconds"] - measured) <= 0.3 * measured, (r["job_cpu_seconds"], measured)
+
+
+@pytest.mark.xfail(reason="wall time on a shared machine follows the load, which differs between the workflow's run "
+                          "and the estimator's samples: measured with other work on both cores, 1,011 s of job wall "
+                          "time in benchmarks/test (250 s of CPU) against a projection of 4,516 s made under a "
+                          "heavier load (236 s of CPU, within 6 %); on an idle machine wall time is about CPU time",
+                   strict=False)
+def test_projection_at_the_test_scale_is_within_30_percent_of_the_measured_jobs(e2e_root, test_scale_estimate):
     measured = _benchmark_seconds(e2e_root)
     assert measured > 0
-    r = estimate.estimate("test", cores=2, root=e2e_root)
-    assert r["rules"]["evolve"]["jobs"] == 2 and "book" in r["rules"]
+    r = test_scale_estimate
     assert abs(r["job_seconds"] - measured) <= 0.3 * measured, (r["job_seconds"], measured)
