@@ -79,8 +79,9 @@ def test_projected_cpu_time_at_the_test_scale_is_within_30_percent_of_the_measur
 
 @pytest.mark.xfail(reason="wall time on a shared machine follows the load, which differs between the workflow's run "
                           "and the estimator's samples: measured with other work on both cores, 1,011 s of job wall "
-                          "time in benchmarks/test (250 s of CPU) against a projection of 4,516 s made under a "
-                          "heavier load (236 s of CPU, within 6 %); on an idle machine wall time is about CPU time",
+                          "time in benchmarks/test (250 s of CPU) against a projection of 4,471 s made under a "
+                          "heavier load (234 s of CPU, 6 % below). Jobs are single-threaded, so on an idle machine the two "
+                          "should be close; no idle machine was available to show it",
                    strict=False)
 def test_projection_at_the_test_scale_is_within_30_percent_of_the_measured_jobs(e2e_root, test_scale_estimate):
     measured = _benchmark_seconds(e2e_root)

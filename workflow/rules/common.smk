@@ -102,9 +102,12 @@ EVOLVE_RUNS_SHELL = (
 
 
 def evolve_runs_resources(evo):
-    """Runtime (minutes) and memory of the one job that evolves all runs of ``evo``."""
+    """Runtime (minutes) and memory of the one job that evolves all runs of ``evo``.
+
+    Memory as one run's job: 20 runs of 100 genotypes in one batch peaked at 541 MB (README).
+    """
     runs = int(evo["runs"])
-    return {"runtime": max(10, int(runs * evo["generations"] * 0.6 / 60 * 2)), "mem_mb": 2000 + 100 * runs}
+    return {"runtime": max(10, int(runs * evo["generations"] * 0.6 / 60 * 2)), "mem_mb": 2000}
 
 
 def select_knobs(sel):
