@@ -32,7 +32,7 @@ os.environ.setdefault("PJRT_NPROC", "1")
 from . import _jaxsetup  # noqa: F401
 import jax
 
-from . import ctrnn, evaluate, orientations
+from . import ctrnn, evaluate, orientations, paper
 
 
 def cpu_model() -> str:
@@ -233,7 +233,7 @@ def main(argv=None) -> int:
 # ----------------------------------------------------------- per-part profile
 
 
-def profile_parts(rows: int = 4096, steps: int = 250, repeats: int = 3, seed: int = 0) -> dict:
+def profile_parts(rows: int = 4096, steps: int = paper.MAX_STEPS, repeats: int = 3, seed: int = 0) -> dict:
     """Marginal ns per trial-step of each part of world.step, by ablation (CPU time).
 
     The whole step runs ``steps`` times on ``rows`` trials; then again with

@@ -22,7 +22,6 @@ holds an error output or a traceback.
 """
 from __future__ import annotations
 
-import argparse
 import html
 import json
 import os
@@ -684,46 +683,41 @@ def _run_digest(args) -> int:
     return 0
 
 
-def _add_arguments(execute_p, build_p):
-    execute_p.add_argument("source", help="MyST notebook (book/<name>.md)")
-    execute_p.add_argument("output", help="executed notebook to write (.ipynb)")
-    execute_p.add_argument("--scale", required=True)
-    execute_p.add_argument("--root", default=".", help="working directory of the kernel (project root)")
-    execute_p.add_argument("--timeout", type=int, default=CELL_TIMEOUT_S, help="seconds per cell")
-    execute_p.set_defaults(func=_run_execute)
-    build_p.add_argument("--scale", required=True)
-    build_p.add_argument("--out", required=True, help="HTML folder to write (book/_build/<scale>/html)")
-    build_p.add_argument("--book", default=BOOK_DIR, help="book sources (default: book)")
-    build_p.add_argument("--executed", default=None, help="executed notebooks (default: book/_executed/<scale>)")
-    build_p.set_defaults(func=_run_build)
+def execute_arguments(p):
+    p.add_argument("source", help="MyST notebook (book/<name>.md)")
+    p.add_argument("output", help="executed notebook to write (.ipynb)")
+    p.add_argument("--scale", required=True)
+    p.add_argument("--root", default=".", help="working directory of the kernel (project root)")
+    p.add_argument("--timeout", type=int, default=CELL_TIMEOUT_S, help="seconds per cell")
+    return _run_execute
 
 
-def _add_digest(p):
+def build_arguments(p):
+    p.add_argument("--scale", required=True)
+    p.add_argument("--out", required=True, help="HTML folder to write (book/_build/<scale>/html)")
+    p.add_argument("--book", default=BOOK_DIR, help="book sources (default: book)")
+    p.add_argument("--executed", default=None, help="executed notebooks (default: book/_executed/<scale>)")
+    return _run_build
+
+
+def digest_arguments(p):
     p.add_argument("datasets", nargs="+")
-    p.set_defaults(func=_run_digest)
+    return _run_digest
 
 
-def register(sub):
-    """``sbotlab book-execute``, ``sbotlab book-build`` and ``sbotlab digest``."""
-    _add_arguments(
-        sub.add_parser("book-execute", help="execute one book notebook"),
-        sub.add_parser("book-build", help="build the book's HTML (execution off, warnings as errors)"),
-    )
-    _add_digest(sub.add_parser("digest", help="content digests of datasets (compare two runs bitwise)"))
+# ``python -m sbotlab.book <command>``: the same commands as ``sbotlab book-execute``, ``book-build`` and ``digest``.
+COMMANDS = {
+    "execute": ("sbotlab.book:execute_arguments", "execute one book notebook"),
+    "build": ("sbotlab.book:build_arguments", "build the book's HTML"),
+    "digest": ("sbotlab.book:digest_arguments", "content digests of datasets (compare two runs bitwise)"),
+}
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m sbotlab.book", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", metavar="command")
-    sub.required = True
-    _add_arguments(sub.add_parser("execute", help="execute one book notebook"),
-                   sub.add_parser("build", help="build the book's HTML"))
-    _add_digest(sub.add_parser("digest", help="content digests of datasets (compare two runs bitwise)"))
-    args = parser.parse_args(argv)
-    args._parser = parser
-    from .cli import run_command
+    from . import cli
 
-    return run_command(args, prog=parser.prog)
+    return cli.main(argv, commands=COMMANDS, prog="python -m sbotlab.book", description=__doc__.splitlines()[0],
+                    world=False)
 
 
 if __name__ == "__main__":

@@ -1,29 +1,76 @@
 """The ``sbotlab`` command line: ``sbotlab <command> [options]``.
 
-Each stage module registers its own subcommands through ``register(subparsers)``.
-Bad arguments exit with status 2 and a message naming the problem.
+``COMMANDS`` names every command, the function that adds its arguments (as
+``"module:function"``) and its one-line help.  The function takes the
+command's parser, adds the options and returns the handler; a command's
+module is imported only when that command runs or its help is shown.  To add a
+command, add a row here; to add an option, add one ``add_argument`` line to
+the command's function.
+
+A handler raises ``UsageError`` for a bad argument (the command's usage and the
+message, exit status 2).  A missing, damaged or mismatched input dataset
+(``sbotlab.io.DatasetError``) and an output that cannot be written are reported
+here, in ``run_command``, as one line naming the file, with exit status 1.
 """
 from __future__ import annotations
 
 import argparse
 import importlib
 import json
+import os
 import sys
 from pathlib import Path
 
-# Modules that contribute subcommands, in the order they appear in --help.
-COMMAND_MODULES = (
-    "sbotlab.demo",
-    "sbotlab.evolve",
-    "sbotlab.analyses.selection",
-    "sbotlab.analyses.posteval",
-    "sbotlab.analyses.noise",
-    "sbotlab.analyses.phases",
-    "sbotlab.analyses.variants",
-    "sbotlab.figures",
-    "sbotlab.book",
-    "sbotlab.estimate",
-)
+from .io import DatasetError
+from .seeds import is_seed
+
+
+class UsageError(Exception):
+    """A bad command-line argument: ``main`` prints the command's usage and this message, exit status 2."""
+
+
+# name -> ("module:function", help), in the order of ``sbotlab --help``.
+COMMANDS = {
+    "demo": ("sbotlab.demo:demo_arguments", "run one trial with a random genotype and print its record"),
+    "evolve": ("sbotlab.evolve:evolve_arguments", "run (or resume) one evolutionary run"),
+    "evolution-combine": ("sbotlab.evolve:combine_arguments", "stack per-run datasets into one"),
+    "evolution-figures": ("sbotlab.evolve:figures_arguments", "fitness curves and the run table"),
+    "select-chunk": ("sbotlab.analyses.selection:chunk_arguments",
+                     "evaluate one chunk of the selection pool on the Theta_n trial set"),
+    "select-merge": ("sbotlab.analyses.selection:merge_arguments",
+                     "merge the selection chunks and choose the controller"),
+    "posteval": ("sbotlab.analyses.posteval:posteval_arguments",
+                 "post-evaluate the chosen controller on Theta_8 (Fig. 4)"),
+    "snapshots": ("sbotlab.analyses.posteval:snapshots_arguments",
+                  "record trials of the chosen controller for Fig. 3"),
+    "noise-sweep": ("sbotlab.analyses.noise:sweep_arguments", "the noise sweep of Fig. 5 on the selected controller"),
+    "noise-breakdown": ("sbotlab.analyses.noise:breakdown_arguments",
+                        "symmetric success with only motor, sensor or initial noise scaled"),
+    "noise-figure": ("sbotlab.analyses.noise:figure_arguments", "Fig. 5: mean fitness against the noise factor"),
+    "traces": ("sbotlab.analyses.phases:traces_arguments",
+               "record full traces of the selected controller (asymmetric and symmetric starts)"),
+    "phases": ("sbotlab.analyses.phases:phases_arguments",
+               "behavioural phases, oscillation, activations and symmetry breaking"),
+    "phases-figures": ("sbotlab.analyses.phases:figures_arguments", "figures of the phase analysis"),
+    "pool-roles": ("sbotlab.analyses.variants:pool_roles_arguments",
+                   "role ratios of the top selection-pool members, and which are tied"),
+    "variants-summary": ("sbotlab.analyses.variants:summary_arguments",
+                         "one row per reconstruction variant (book/sensitivity.md)"),
+    "variants-figure": ("sbotlab.analyses.variants:figure_arguments", "symmetric noise curves of all variants"),
+    "figure": ("sbotlab.figures:figure_arguments",
+               "draw a registered figure from datasets ('sbotlab figure list' names them)"),
+    "book-execute": ("sbotlab.book:execute_arguments", "execute one book notebook"),
+    "book-build": ("sbotlab.book:build_arguments", "build the book's HTML (execution off, warnings as errors)"),
+    "digest": ("sbotlab.book:digest_arguments", "content digests of datasets (compare two runs bitwise)"),
+    "estimate": ("sbotlab.estimate:estimate_arguments",
+                 "measure a short sample of each stage and project the wall time of a scale"),
+}
+
+
+def resolve(target: str):
+    """The function named by ``"module:function"`` (imports the module)."""
+    module, _, function = target.partition(":")
+    return getattr(importlib.import_module(module), function)
 
 
 def load_workflow_config(path) -> dict:
@@ -48,61 +95,79 @@ def load_workflow_config(path) -> dict:
     return loaded
 
 
-def writable_output(parser: argparse.ArgumentParser, path) -> Path:
-    """Check that ``path``'s folder exists or can be made and is writable; parser.error (exit 2) otherwise."""
+def writable_output(path) -> Path:
+    """``path``, once its folder exists (made if need be) and is writable; UsageError (exit 2) otherwise."""
     p = Path(path)
     folder = p.parent
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        parser.error(f"cannot create output folder {folder}: {exc.strerror}")
-    import os
-
+        raise UsageError(f"cannot create output folder {folder}: {exc.strerror}") from exc
     if not os.access(folder, os.W_OK):
-        parser.error(f"output folder is not writable: {folder}")
+        raise UsageError(f"output folder is not writable: {folder}")
     if p.exists() and p.is_dir():
-        parser.error(f"output path is a folder: {p}")
+        raise UsageError(f"output path is a folder: {p}")
     return p
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="sbotlab", description=__doc__.splitlines()[0])
-    parser.add_argument("--world", default=None, metavar="JSON",
-                        help="WorldParams overrides for every evaluation, e.g. '{\"motor_levels\": 32}' "
-                             "(a reconstruction variant's world)")
+def check_positive(args, *names, what="must be >= 1") -> None:
+    """UsageError naming the first of the integer options ``names`` that is below 1."""
+    for name in names:
+        if getattr(args, name) < 1:
+            raise UsageError(f"--{name.replace('_', '-')} {what}, got {getattr(args, name)}")
+
+
+def check_seed(value, option="--seed") -> None:
+    """UsageError unless ``value`` is a seed (an integer in [0, 2**32))."""
+    if not is_seed(value):
+        raise UsageError(f"{option} must be in [0, 2**32), got {value}")
+
+
+def _command_name(argv, commands) -> str | None:
+    # The command is the first word of argv that names one: only global options (and their values) precede it.
+    return next((word for word in argv if word in commands), None)
+
+
+def build_parser(argv=None, commands=COMMANDS, prog="sbotlab", description=None, world=True):
+    """The parser, with the arguments of the command named in ``argv`` (of every command when argv is None).
+
+    Returns (parser, {command name: its subparser}).
+    """
+    parser = argparse.ArgumentParser(prog=prog, description=description or __doc__.splitlines()[0])
+    if world:
+        parser.add_argument("--world", default=None, metavar="JSON",
+                            help="WorldParams overrides for every evaluation, e.g. '{\"motor_levels\": 32}' "
+                                 "(a reconstruction variant's world)")
     sub = parser.add_subparsers(dest="command", metavar="command")
     sub.required = True
-    for name in COMMAND_MODULES:
-        try:
-            module = importlib.import_module(name)
-        except ModuleNotFoundError as exc:
-            if exc.name == name:
-                continue  # stage not installed in this version
-            raise
-        module.register(sub)
-    return parser
+    chosen = None if argv is None else _command_name(argv, commands)
+    subparsers = {}
+    for name, (target, help_) in commands.items():
+        p = subparsers[name] = sub.add_parser(name, help=help_)
+        if argv is None or name == chosen:
+            p.set_defaults(func=resolve(target)(p))
+    return parser, subparsers
 
 
-def _use_world(parser: argparse.ArgumentParser, text: str) -> dict:
-    """Apply ``--world`` JSON overrides; parser.error (exit 2) naming a bad one."""
+def _use_world(text: str) -> dict:
+    """Apply ``--world`` JSON overrides; UsageError naming a bad one."""
     try:
         overrides = json.loads(text)
     except json.JSONDecodeError as exc:
-        parser.error(f"--world is not valid JSON: {exc}")
+        raise UsageError(f"--world is not valid JSON: {exc}") from exc
     if not isinstance(overrides, dict):
-        parser.error(f"--world must be a JSON object of WorldParams fields, got {text!r}")
+        raise UsageError(f"--world must be a JSON object of WorldParams fields, got {text!r}")
     from .evaluate import use_world
 
     try:
         return use_world(overrides)
     except (TypeError, ValueError) as exc:
-        parser.error(f"--world: {exc}")
+        raise UsageError(f"--world: {exc}") from exc
 
 
 def run_command(args, prog="sbotlab") -> int:
-    """Run a parsed command; a missing or damaged input, or an output that cannot be written, is a message, exit 1."""
-    from .io import DatasetError
-
+    """Run a parsed command.  A missing, damaged or mismatched input, or an output that cannot be written, is a
+    one-line message and exit status 1; a UsageError propagates to ``main``."""
     try:
         return int(args.func(args) or 0)
     except DatasetError as exc:  # a missing, damaged or incomplete input: the message names the file
@@ -113,13 +178,16 @@ def run_command(args, prog="sbotlab") -> int:
     return 1
 
 
-def main(argv=None) -> int:
-    parser = build_parser()
+def main(argv=None, commands=COMMANDS, prog="sbotlab", description=None, world=True) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser, subparsers = build_parser(argv, commands, prog, description, world)
     args = parser.parse_args(argv)
-    args._parser = parser
-    if args.world is not None:
-        _use_world(parser, args.world)
-    return run_command(args)
+    try:
+        if world and args.world is not None:
+            _use_world(args.world)
+        return run_command(args, prog)
+    except UsageError as exc:
+        subparsers[args.command].error(str(exc))  # exit status 2
 
 
 if __name__ == "__main__":

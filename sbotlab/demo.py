@@ -3,13 +3,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from .cli import UsageError
 
-def register(sub):
-    p = sub.add_parser("demo", help="run one trial with a random genotype and print its record")
+
+def demo_arguments(p):
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--alpha", type=float, default=0.0, help="degrees")
     p.add_argument("--beta", type=float, default=90.0, help="degrees")
-    p.set_defaults(func=run)
+    return run
 
 
 def run(args):
@@ -18,7 +19,7 @@ def run(args):
     try:
         trials = evaluate.make_trials(args.seed, np.radians([[args.alpha, args.beta]]), 1)
     except ValueError as exc:
-        args._parser.error(str(exc))
+        raise UsageError(str(exc)) from exc
     genotype = np.random.default_rng(args.seed).uniform(-ctrnn.GENE_RANGE, ctrnn.GENE_RANGE, ctrnn.GENOTYPE_LENGTH)
     ds = evaluate.evaluate(genotype, trials)
     rec = ds.isel(genotype=0, trial=0)

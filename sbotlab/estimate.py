@@ -35,6 +35,9 @@ from pathlib import Path
 
 import numpy as np
 
+from . import paper
+from .cli import UsageError, check_positive
+
 STARTUP_CODE = (
     "import sbotlab.cli, sbotlab.evaluate, xarray, matplotlib; matplotlib.use('Agg'); import matplotlib.pyplot as plt\n"
     "fig, ax = plt.subplots(); ax.plot(range(100)); fig.savefig('{png}'); fig.savefig('{pdf}')"
@@ -206,7 +209,8 @@ def estimate(scale: str, cores: int = 2, pooled_runs: int | None = None, racing_
 
     config = cfg.resolve({"scale": scale, **(overrides or {})}, scales_dir=Path(root) / "config" / "scales")
     if pooled_runs is None:
-        pooled_runs = min(int(config["evolution"]["runs"]), 4)  # the paper pooled 4 of its 20 runs
+        # the paper pooled the 4 of its 20 runs that reached F = 100
+        pooled_runs = min(int(config["evolution"]["runs"]), paper.value(paper.EVOLUTION, "runs_reaching_F100"))
     fraction, source = 1.0, "no raced selection dataset given: racing costed as exhaustive (an upper bound)"
     if racing_from is not None:
         f = racing_fraction_from(racing_from)
@@ -253,8 +257,7 @@ def format_estimate(r: dict) -> str:
     return "\n".join(lines)
 
 
-def register(sub):
-    p = sub.add_parser("estimate", help="measure a short sample of each stage and project the wall time of a scale")
+def estimate_arguments(p):
     p.add_argument("--scale", default="paper", choices=("test", "quick", "paper"))
     p.add_argument("--cores", type=int, default=2)
     p.add_argument("--pooled-runs", type=int, default=None,
@@ -262,16 +265,15 @@ def register(sub):
     p.add_argument("--racing-from", default=None,
                    help="a raced selection.nc whose fraction of member-trials run stands for racing's saving")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(func=run_estimate)
+    return run_estimate
 
 
 def run_estimate(args) -> int:
-    if args.cores < 1:
-        args._parser.error(f"--cores must be >= 1, got {args.cores}")
+    check_positive(args, "cores")
     if args.pooled_runs is not None and args.pooled_runs < 0:
-        args._parser.error(f"--pooled-runs must be >= 0, got {args.pooled_runs}")
+        raise UsageError(f"--pooled-runs must be >= 0, got {args.pooled_runs}")
     if args.racing_from is not None and not Path(args.racing_from).exists():
-        args._parser.error(f"--racing-from: no such file: {args.racing_from}")
+        raise UsageError(f"--racing-from: no such file: {args.racing_from}")
     r = estimate(args.scale, args.cores, args.pooled_runs, args.racing_from)
     print(json.dumps(r) if args.json else format_estimate(r))
     return 0

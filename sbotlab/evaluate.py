@@ -20,6 +20,7 @@ import jax
 import jax.numpy as jnp
 
 from . import ctrnn, fitness, orientations, world
+from .seeds import is_seed
 
 PAD_MULTIPLE = 64
 MAX_CHUNK = 4096  # rows per compiled batch; a multiple of PAD_MULTIPLE
@@ -60,7 +61,7 @@ class Trials(_TrialFields):
 
 
 def _validate_seed(seed) -> int:
-    if isinstance(seed, bool) or int(seed) != seed or not 0 <= int(seed) < 2**32:
+    if not is_seed(seed):
         raise ValueError(f"seed must be an integer in [0, 2**32), got {seed!r}")
     return int(seed)
 
@@ -100,7 +101,7 @@ def make_trials(
         raise ValueError(f"distance_range must satisfy 0 < low <= high, got {distance_range!r}")
     base = jax.random.key(seed)
     for s in stream:
-        if isinstance(s, bool) or int(s) != s or not 0 <= int(s) < 2**32:
+        if not is_seed(s):
             raise ValueError(f"stream entries must be integers in [0, 2**32), got {s!r}")
         base = jax.random.fold_in(base, int(s))
     keys, u = _trial_keys(base, int(repeats), jnp.arange(len(d)))

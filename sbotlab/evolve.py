@@ -21,8 +21,10 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from . import ga, io, orientations
+from . import ga, io, orientations, paper
+from .cli import UsageError, load_workflow_config, writable_output
 from .ctrnn import GENOTYPE_LENGTH
+from .seeds import is_seed
 
 F_MAX = 100.0
 # A genotype "reached F = 100" when its mean over the trials is 100 up to float rounding.
@@ -33,13 +35,13 @@ F_MAX_TOL = 1e-9
 class EvolutionConfig:
     seed: int
     generations: int
-    population: int = 100
-    n_parents: int = 5
-    copies: int = 20
-    mutation_rate: float = 0.25
+    population: int = paper.POPULATION
+    n_parents: int = paper.N_PARENTS
+    copies: int = paper.COPIES
+    mutation_rate: float = paper.MUTATION_RATE
     mutation_sigma: float = 1.0
-    theta_n: int = 4
-    trials_per_duplet: int = 4
+    theta_n: int = paper.EVOLUTION_THETA_N
+    trials_per_duplet: int = paper.EVOLUTION_TRIALS_PER_DUPLET
     noise_scale: float = 1.0
     checkpoint_every: int = 100
 
@@ -47,7 +49,7 @@ class EvolutionConfig:
         for name in ("generations", "theta_n", "trials_per_duplet", "checkpoint_every"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be a positive integer, got {getattr(self, name)}")
-        if not 0 <= int(self.seed) < 2**32:
+        if not is_seed(self.seed):
             raise ValueError(f"seed must be in [0, 2**32), got {self.seed}")
         if not (np.isfinite(self.noise_scale) and self.noise_scale >= 0):
             raise ValueError(f"noise_scale must be >= 0, got {self.noise_scale}")
@@ -134,7 +136,7 @@ def _checkpoint_dataset(cfg, state: ga.GAState, history: History, evaluated=None
     )
 
 
-class CheckpointError(ValueError):
+class CheckpointError(io.DatasetError):
     """A checkpoint that cannot be resumed from (another configuration, inconsistent, or beyond the run's end)."""
 
 
@@ -318,10 +320,10 @@ def combine(run_paths, out, workflow_config=None) -> Path:
     seeds = [int(r.attrs["seed"]) for r in runs]
     repeated = sorted({s for s in seeds if seeds.count(s) > 1})
     if repeated:
-        raise ValueError(f"runs share a seed: {', '.join(map(str, repeated))} (each run must be a different seed)")
+        raise io.DatasetError(f"runs share a seed: {', '.join(map(str, repeated))} (each run must be a different seed)")
     lengths = {r.sizes["generation"] for r in runs}
     if len(lengths) != 1:
-        raise ValueError(f"runs differ in length: {sorted(lengths)} generations")
+        raise io.DatasetError(f"runs differ in length: {sorted(lengths)} generations")
     keep = ["best_fitness", "mean_fitness", "min_fitness", "best_genotype"]
     ds = xr.concat([r[keep] for r in runs], dim=xr.DataArray(seeds, dims="run", name="run"))
     best = ds.best_fitness
@@ -338,8 +340,7 @@ def combine(run_paths, out, workflow_config=None) -> Path:
 # ---------------------------------------------------------------- CLI
 
 
-def register(sub):
-    p = sub.add_parser("evolve", help="run (or resume) one evolutionary run")
+def evolve_arguments(p):
     defaults = EvolutionConfig(seed=1, generations=10_000)
     p.add_argument("--seed", type=int, required=True)
     p.add_argument("--generations", type=int, default=defaults.generations)
@@ -351,55 +352,46 @@ def register(sub):
         p.add_argument("--" + field.replace("_", "-"), type=float, default=getattr(defaults, field))
     p.add_argument("--workflow-config", default=None, help="resolved workflow config, embedded for provenance")
     p.add_argument("--no-progress", action="store_true", help="no progress bar (log lines only)")
-    p.set_defaults(func=_run_cli)
+    return _run_cli
 
-    c = sub.add_parser("evolution-combine", help="stack per-run datasets into one")
+
+def combine_arguments(c):
     c.add_argument("runs", nargs="+")
     c.add_argument("--out", required=True)
     c.add_argument("--workflow-config", default=None)
-    c.set_defaults(func=_combine_cli)
+    return _combine_cli
 
-    f = sub.add_parser("evolution-figures", help="fitness curves and the run table")
+
+def figures_arguments(f):
     f.add_argument("evolution", help="evolution.nc")
     f.add_argument("--curves", required=True, help="PNG path (a PDF is written beside it)")
     f.add_argument("--table", required=True, help="PNG path for the run table figure")
     f.add_argument("--csv", default=None, help="also write the run table as CSV")
-    f.set_defaults(func=_figures_cli)
+    return _figures_cli
 
 
 def _run_cli(args):
-    from .cli import load_workflow_config, writable_output
     from .config import check_section
 
-    parser = args._parser
-    out = writable_output(parser, args.out)
-    checkpoint = writable_output(parser, args.checkpoint) if args.checkpoint else None
+    out = writable_output(args.out)
+    checkpoint = writable_output(args.checkpoint) if args.checkpoint else None
     if checkpoint is not None and out.resolve() == checkpoint.resolve():
-        parser.error(f"--out and --checkpoint are the same file ({out}); the checkpoint needs a path of its own")
+        raise UsageError(f"--out and --checkpoint are the same file ({out}); the checkpoint needs a path of its own")
     settings = {name: getattr(args, name) for name in EvolutionConfig.__dataclass_fields__ if name != "seed"}
     try:
         check_section("evolution", settings)  # the workflow schema's ranges, e.g. theta_n <= 360
         cfg = EvolutionConfig(seed=args.seed, **settings)
     except ValueError as exc:  # ConfigError is one
-        parser.error(str(exc))
-    try:
-        evolve(cfg, out, checkpoint, workflow_config=load_workflow_config(args.workflow_config),
-               progress=False if args.no_progress else None)
-    except CheckpointError as exc:  # a checkpoint of another configuration, or an inconsistent one
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
+        raise UsageError(str(exc)) from exc
+    # A checkpoint of another configuration, or an inconsistent one, is a CheckpointError (a DatasetError).
+    evolve(cfg, out, checkpoint, workflow_config=load_workflow_config(args.workflow_config),
+           progress=False if args.no_progress else None)
     return 0
 
 
 def _combine_cli(args):
-    from .cli import load_workflow_config, writable_output
-
-    out = writable_output(args._parser, args.out)
-    try:
-        combine(args.runs, out, load_workflow_config(args.workflow_config))
-    except ValueError as exc:  # a missing or damaged run (DatasetError), runs that do not fit together
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
+    out = writable_output(args.out)
+    combine(args.runs, out, load_workflow_config(args.workflow_config))  # runs that do not fit: DatasetError
     return 0
 
 
@@ -407,12 +399,8 @@ def _figures_cli(args):
     from .plots import evolution as plots
     from .plots.common import save_figure
 
-    try:
-        ds = io.open_dataset(args.evolution, required=("best_fitness", "mean_fitness", "reached_F100",
-                                                       "first_generation_F100", "max_fitness"))
-    except io.DatasetError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
+    ds = io.open_dataset(args.evolution, required=("best_fitness", "mean_fitness", "reached_F100",
+                                                   "first_generation_F100", "max_fitness"))
     cfg = io.dataset_config(ds)
     save_figure(plots.plot_evolution_curves(ds, cfg), args.curves)
     save_figure(plots.plot_run_table(ds, cfg), args.table)

@@ -2,12 +2,12 @@
 
 A registry maps figure names to makers.  Plotting modules add their figures
 when imported, so a new stage needs no edit here beyond its module name in
-``PLOT_MODULES`` (missing modules are skipped)::
+``PLOT_MODULES`` (a misspelt name fails on import).  ``sbotlab/plots/posteval.py``
+registers Fig. 4 this way::
 
-    # at the bottom of sbotlab/plots/<stage>.py
     from .. import figures
-    figures.register_figure("fig5", figures.simple(plot_noise, required=("mean_fitness",)),
-                            help="Fig. 5: fitness against the noise scale")
+    figures.register_figure("fig4", figures.simple(plot_fig4, POSTEVAL_VARS),
+                            help="Fig. 4a/4b box plots from posteval.nc")
 
 ``simple(plot_fn, required)`` wraps a plotting function ``plot_fn(ds, config=None) -> Figure``
 of one dataset: it opens the dataset (``DatasetError`` naming the file if it
@@ -22,14 +22,13 @@ The book calls the plotting functions themselves, not this command.
 from __future__ import annotations
 
 import importlib
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from .io import DatasetError
+from .cli import UsageError, load_workflow_config, writable_output
 
-# Modules whose import registers figures (missing ones are skipped).
+# Modules whose import registers figures.
 PLOT_MODULES = (
     "sbotlab.plots.evolution",
     "sbotlab.plots.posteval",
@@ -72,12 +71,9 @@ def simple(plot_fn: Callable, required=()) -> Callable:
 
 
 def load_plot_modules() -> dict[str, FigureEntry]:
+    """Import every module of PLOT_MODULES (a misspelt one is an ImportError) and return the registry."""
     for name in PLOT_MODULES:
-        try:
-            importlib.import_module(name)
-        except ModuleNotFoundError as exc:
-            if exc.name != name:
-                raise
+        importlib.import_module(name)
     return FIGURES
 
 
@@ -93,39 +89,31 @@ def make_figure(name: str, inputs, out, config=None):
     return entry.make(inputs, Path(out), config or {})
 
 
-def register(sub):
+def figure_arguments(p):
     # The plotting modules (matplotlib) are imported only when a figure is drawn,
     # so that other commands start fast.
-    p = sub.add_parser("figure", help="draw a registered figure from datasets ('sbotlab figure list' names them)")
     p.add_argument("name", help="figure to draw; 'list' prints the registered figures")
     p.add_argument("inputs", nargs="*", metavar="DATASET")
     p.add_argument("--out", help="output path (.png; a .pdf is written beside it) or .gif")
     p.add_argument("--workflow-config", default=None, help="resolved workflow config, for captions")
-    p.set_defaults(func=run)
+    return run
 
 
 def run(args) -> int:
-    from . import cli
-
     load_plot_modules()
     if args.name == "list":
         for name, entry in sorted(FIGURES.items()):
             print(f"{name}: {entry.help}")
         return 0
     if args.name not in FIGURES:
-        args._parser.error(f"unknown figure {args.name!r}; known: {', '.join(sorted(FIGURES))}")
+        raise UsageError(f"unknown figure {args.name!r}; known: {', '.join(sorted(FIGURES))}")
     entry = FIGURES[args.name]
     if not args.out or not args.inputs:
-        args._parser.error("figure: give the input dataset(s) and --out")
+        raise UsageError("figure: give the input dataset(s) and --out")
     if entry.n_inputs is not None and len(args.inputs) != entry.n_inputs:
-        args._parser.error(f"figure {args.name!r} takes {entry.n_inputs} dataset(s), got {len(args.inputs)}")
-    out = cli.writable_output(args._parser, args.out)
-    config = cli.load_workflow_config(args.workflow_config)
-    try:
-        written = make_figure(args.name, args.inputs, out, config)
-    except DatasetError as exc:
-        print(f"sbotlab figure: error: {exc}", file=sys.stderr)
-        return 1
-    for path in written or []:
+        raise UsageError(f"figure {args.name!r} takes {entry.n_inputs} dataset(s), got {len(args.inputs)}")
+    out = writable_output(args.out)
+    config = load_workflow_config(args.workflow_config)
+    for path in make_figure(args.name, args.inputs, out, config) or []:
         print(f"wrote {path}")
     return 0

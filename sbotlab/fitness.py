@@ -3,7 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
-MAX_COLLISIONS = 20
+from .paper import MAX_COLLISIONS
+
 D_AGGREGATE_CM = 16.0
 S_GRIP = 100.0
 S_GS_WEIGHT = 29.0

@@ -17,6 +17,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import paper
 from .ctrnn import GENE_RANGE, GENOTYPE_LENGTH
 
 _STREAM_INIT = 0
@@ -25,10 +26,10 @@ _STREAM_MUTATE = 1
 
 @dataclass(frozen=True)
 class GAParams:
-    population: int = 100
-    n_parents: int = 5
-    copies: int = 20
-    mutation_rate: float = 0.25
+    population: int = paper.POPULATION
+    n_parents: int = paper.N_PARENTS
+    copies: int = paper.COPIES
+    mutation_rate: float = paper.MUTATION_RATE
     mutation_sigma: float = 1.0
     gene_range: float = GENE_RANGE
     n_genes: int = GENOTYPE_LENGTH

@@ -2,27 +2,49 @@
 
 Ampatzis, Tuci, Trianni, Christensen, Dorigo: "Evolving Self-Assembly in
 Autonomous Homogeneous Robots: Experiments With Two Physical Robots".
-Each entry gives the value and where the paper states it.
+The method's constants come first, as names the engine, the GA and the stages
+import (each is defined here only); then the results the paper reports, each
+entry as (value, where the paper states it).
 """
+
+# ---------------------------------------------------------------- the method (sections 4-6)
+
+POPULATION = 100  # section 4: "The population contains 100 genotypes"
+N_PARENTS = 5  # section 4: "the five highest scoring individuals ... are chosen for reproduction"
+COPIES = 20  # section 4: "twenty copies of each highest scoring individual"
+MUTATION_RATE = 0.25  # section 4: a Gaussian offset on each gene "with a probability of 0.25"
+MAX_STEPS = 250  # section 5: a trial lasts "50 simulated seconds (250 simulation cycles)"
+MAX_COLLISIONS = 20  # section 5: "a trial is also terminated if the robots incur in 20 collisions"
+EVOLUTION_THETA_N = 4  # section 5: trials start from the duplets of Theta_4 ...
+EVOLUTION_TRIALS_PER_DUPLET = 4  # ... each duplet 4 times: 10 x 4 = 40 trials per genotype
+SELECTION_THETA_N = 8  # section 6: the pool is re-evaluated on Theta_8 (36 duplets) ...
+SELECTION_TRIALS_PER_DUPLET = 1_000  # ... 1,000 times each
+POOL_FIRST_GENERATION = 5_000  # section 6: the best genotype of each generation from 5,000 on ...
+POOL_SIZE = 20_000  # ... to 10,000, of the 4 runs that reached F = 100 (read as 4 runs x generations 5,000-9,999)
+POSTEVAL_THETA_N = 8  # section 6.2: the chosen controller is post-evaluated on Theta_8 ...
+POSTEVAL_TRIALS_PER_DUPLET = 1_000  # ... 1,000 times each duplet
+NOISE_THETA_N = 8  # section 6.2: the noise tests draw their trials from Theta_8
+
+# ---------------------------------------------------------------- the results
 
 EVOLUTION = {
     "runs": (20, "section 6: twenty randomly seeded evolutionary simulations"),
     "generations": (10_000, "section 6: run for 10,000 generations"),
     "runs_reaching_F100": (4, "section 6: the runs reaching F = 100 'are 4 out of 20'"),
-    "population": (100, "section 4"),
-    "trials_per_genotype": (40, "section 5: 10 duplets of Theta_4, 4 times each"),
+    "population": (POPULATION, "section 4"),
+    "trials_per_genotype": (10 * EVOLUTION_TRIALS_PER_DUPLET, "section 5: 10 duplets of Theta_4, 4 times each"),
 }
 
 SELECTION = {
-    "pool_generations": ((5_000, 10_000), "section 6: best genotype of each generation 5,000-10,000"),
-    "trials": (36_000, "section 6: 36 duplets of Theta_8 x 1,000 trials"),
+    "pool_generations": ((POOL_FIRST_GENERATION, 10_000), "section 6: best genotype of each generation 5,000-10,000"),
+    "trials": (36 * SELECTION_TRIALS_PER_DUPLET, "section 6: 36 duplets of Theta_8 x 1,000 trials"),
 }
 
 POSTEVAL = {
     "n_duplets": (36, "section 6, footnote 3: Theta_8"),
     "n_symmetric": (8, "Fig. 4 caption: 8 of 36 duplets symmetric"),
     "n_asymmetric": (28, "Fig. 4 caption: 28 of 36 duplets asymmetric"),
-    "trials_per_duplet": (1_000, "section 6.2"),
+    "trials_per_duplet": (POSTEVAL_TRIALS_PER_DUPLET, "section 6.2"),
     "median_success_asymmetric": (0.95, "section 6.2: 'both medians are around 95%' (Fig. 4a)"),
     "median_success_symmetric": (0.95, "section 6.2: 'both medians are around 95%' (Fig. 4a)"),
     "role_ratio_symmetric": (0.50, "section 6.2: symmetric duplets 'around 50%' (Fig. 4b)"),

@@ -24,7 +24,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import ctrnn, sensors
+from . import ctrnn, paper, sensors
 
 DEG = np.pi / 180.0
 
@@ -50,8 +50,8 @@ class WorldParams(NamedTuple):
     motor_noise: float = 0.1  # uniform +- on Z(o1), Z(o2)
     init_noise: float = 5.0 * DEG  # uniform +- on each initial orientation
     noise_scale: float = 1.0  # multiplies all four noise terms
-    max_steps: int = 250
-    max_collisions: int = 20
+    max_steps: int = paper.MAX_STEPS
+    max_collisions: int = paper.MAX_COLLISIONS
     # Modelling switches the paper leaves open (book/reconstruction.md); the
     # defaults are the reconstruction's baseline.
     motor_noise_relative: bool = False  # False: Z + U[+-m]; True: Z * (1 + U[+-m])

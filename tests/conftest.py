@@ -1,4 +1,8 @@
-"""Shared fixtures.  ``e2e_root`` runs the whole workflow once at the test scale."""
+"""Shared fixtures.  ``e2e_root`` runs the whole workflow once at the test scale.
+
+Every test that runs Snakemake is marked ``slow`` (``pytest -m "not slow"`` skips them all):
+``snakemake()`` refuses to run inside a test without the marker.
+"""
 from __future__ import annotations
 
 import os
@@ -10,6 +14,13 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
+_RUNNING: dict = {}  # the test being set up or run
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_runtest_setup(item):
+    # before the item's fixtures are made, so that a session fixture (e2e_root) sees the test that needs it
+    _RUNNING["item"] = item
 
 
 def copy_worktree(dest: Path) -> Path:
@@ -28,7 +39,10 @@ def copy_worktree(dest: Path) -> Path:
 
 
 def snakemake(root: Path, *args, timeout=900, check=True):
-    """Run snakemake from this interpreter's environment in ``root``."""
+    """Run snakemake from this interpreter's environment in ``root`` (only in a test marked slow)."""
+    item = _RUNNING.get("item")
+    if item is not None and item.get_closest_marker("slow") is None:
+        raise AssertionError(f"{item.nodeid} runs snakemake but is not marked slow")
     env = dict(os.environ)
     env.setdefault("SBOTLAB_JAX_CACHE", str(REPO / ".cache" / "jax"))
     cmd = [sys.executable, "-m", "snakemake", *args]
@@ -46,3 +60,21 @@ def e2e_root(tmp_path_factory) -> Path:
     root = copy_worktree(tmp_path_factory.mktemp("e2e") / "sbotlab")
     snakemake(root, "--cores", "2", "--config", "scale=test")
     return root
+
+
+def assert_figure(path, min_px: int = 200) -> None:
+    """A written figure holds a picture: a PNG at least ``min_px`` square and not one flat colour, or a PDF with
+    a page and its end-of-file marker."""
+    path = Path(path)
+    if path.suffix == ".pdf":
+        data = path.read_bytes()
+        assert data.startswith(b"%PDF-") and b"%%EOF" in data[-64:], f"{path} is not a complete PDF"
+        assert b"/Type /Page" in data, f"{path} has no page"
+        return
+    from PIL import Image
+
+    with Image.open(path) as im:
+        assert im.format == "PNG", f"{path} is {im.format}, not PNG"
+        assert min(im.size) >= min_px, f"{path} is only {im.size[0]} x {im.size[1]} pixels"
+        low, high = im.convert("L").getextrema()
+    assert low < high, f"{path} is one flat colour"

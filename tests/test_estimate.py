@@ -51,6 +51,7 @@ def _benchmark_seconds(root: Path) -> float:
     return total
 
 
+@pytest.mark.slow
 @pytest.mark.xfail(reason="not yet calibrated: at the test scale fixed per-job costs dominate (figures, GIFs, real "
                           "chapters), which the start-up and one-chapter samples underestimate; measured once on a "
                           "heavily shared machine: 230 s projected against 1,948 s in benchmarks/test", strict=False)

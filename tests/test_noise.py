@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from conftest import assert_figure
 from sbotlab import ctrnn, evaluate, io
 from sbotlab.analyses import noise
 
@@ -214,6 +215,7 @@ def test_cli_noise_sweep_and_figure(tmp_path, capsys):
 # ---------------------------------------------------------------- end to end
 
 
+@pytest.mark.slow
 def test_noise_sweep_outputs(e2e_root):
     from sbotlab.config import resolve
 
@@ -228,5 +230,5 @@ def test_noise_sweep_outputs(e2e_root):
     # exact symmetry at noise 0 in the sweep itself
     assert ds["sym0_bitwise_identical_fraction"].item() == 1.0
     assert np.all(ds.gripper.sel(condition="symmetric", noise_scale=0.0).values == -1)
-    assert (e2e_root / "figures/test/noise_sweep.png").stat().st_size > 0
-    assert (e2e_root / "figures/test/noise_sweep.pdf").stat().st_size > 0
+    assert_figure(e2e_root / "figures/test/noise_sweep.png")
+    assert_figure(e2e_root / "figures/test/noise_sweep.pdf")

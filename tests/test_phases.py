@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from conftest import assert_figure
 from sbotlab import ctrnn, io
 from sbotlab.analyses import phases
 
@@ -316,12 +317,15 @@ def test_phases_figures_with_successes(tmp_path, analysed):
 
     for fn in (plot.durations_figure, plot.activation_figure, plot.example_figure, plot.symmetry_figure):
         written = fn(analysed, tmp_path / f"{fn.__name__}.png")
-        assert all(p.stat().st_size > 0 for p in written)
+        assert written
+        for p in written:
+            assert_figure(p)
 
 
 # ---------------------------------------------------------------- end to end
 
 
+@pytest.mark.slow
 def test_phases_outputs(e2e_root):
     from sbotlab.config import resolve
 
@@ -337,4 +341,4 @@ def test_phases_outputs(e2e_root):
     assert int(ds.n_trials.sel(group="all")) == cfg["trials"]
     assert int(ds.n_success.sel(group="all")) == int((tr.gripper >= 0).sum())
     for name in ("durations", "activation", "example", "symmetry"):
-        assert (e2e_root / f"figures/test/phases_{name}.png").stat().st_size > 0
+        assert_figure(e2e_root / f"figures/test/phases_{name}.png")

@@ -6,6 +6,7 @@ import pytest
 import xarray as xr
 from PIL import Image
 
+from conftest import assert_figure
 from sbotlab import ctrnn, figures, io, orientations
 from sbotlab.analyses import posteval, roles
 from sbotlab.cli import main
@@ -160,7 +161,7 @@ def test_snapshots_dataset(snapshots):
     assert ds.attrs["success_found"] == int("success" in kinds)
     assert ds.attrs["failure_found"] == int("failure" in kinds)
     assert ds.attrs["n_recorded_success"] == 0 or "success" in kinds
-    assert ds["phase_step"].dims == ("trial", "phase") and list(ds["phase"].values) == list(posteval.PHASES)
+    assert ds["phase_step"].dims == ("trial", "phase") and list(ds["phase"].values) == list(posteval.SNAPSHOT_PHASES)
     for i, kind in enumerate(kinds):
         assert (ds["gripper"].values[i] >= 0) == (kind == "success")
         if bool(ds["phases_detected"].values[i]):
@@ -216,7 +217,7 @@ def _fake_snapshots(kinds):
         },
         coords={"trial": np.arange(n), "example": ("trial", np.array(kinds, dtype=object)),
                 "alpha": ("trial", [45.0] * n), "beta": ("trial", [90.0] * n), "distance": ("trial", [26.0] * n),
-                "phase": list(posteval.PHASES)},
+                "phase": list(posteval.SNAPSHOT_PHASES)},
         attrs={"n_recorded": 10, "n_recorded_success": int("success" in kinds)},
     )
     ds["collision"].values[:, 25] = [k == "failure" for k in kinds]
@@ -280,7 +281,8 @@ def test_fig4_and_heatmaps_from_hand_made_records(tmp_path):
     io.write_dataset(ds, tmp_path / "posteval.nc")
     written = figures.make_figure("fig4", [tmp_path / "posteval.nc"], tmp_path / "fig4.png")
     assert sorted(p.suffix for p in written) == [".pdf", ".png"]
-    assert all(p.stat().st_size > 0 for p in written)
+    for p in written:
+        assert_figure(p)
 
 
 def test_fig4_with_no_success_at_all():
@@ -321,13 +323,23 @@ def test_posteval_outputs_e2e(e2e_root):
     assert int(ds["symmetric"].sum()) == 8
     assert ds.attrs["seed"] == cfg["seed"]
     np.testing.assert_array_equal(ds["success"].values, ds["gripper"].values >= 0)
-    np.testing.assert_allclose(ds["role_ratio"].values, roles.role_ratio(ds["gripper"], ds["success"]).values)
+    # the role ratio, counted here trial by trial: the larger share of the two robots among the grips
+    for d in range(ds.sizes["duplet"]):
+        grips = [int(g) for g, s in zip(ds["gripper"].values[d], ds["success"].values[d]) if s]
+        expected = max(grips.count(0), grips.count(1)) / len(grips) if grips else np.nan
+        np.testing.assert_allclose(ds["role_ratio"].values[d], expected, err_msg=f"duplet {d}")
     snap = io.open_dataset(e2e_root / "data/test/snapshots.nc")
-    assert snap.attrs["success_found"] in (0, 1) and snap.sizes["trial"] >= 1
+    kept = [str(e) for e in snap["example"].values]
+    n_success = snap.attrs["n_recorded_success"]
+    # a successful (failed) example is kept exactly when one of the recorded trials succeeded (failed)
+    assert snap.attrs["success_found"] == int(n_success > 0) == int("success" in kept)
+    assert snap.attrs["failure_found"] == int(n_success < snap.attrs["n_recorded"]) == int("failure" in kept)
+    assert snap.sizes["trial"] == len(kept) >= 1
+    np.testing.assert_array_equal(snap["gripper"].values >= 0, np.array(kept) == "success")
     fig_dir = e2e_root / "figures/test"
     for name in ("fig4_posteval", "posteval_heatmaps", "fig3_snapshots"):
         for ext in ("png", "pdf"):
-            assert (fig_dir / f"{name}.{ext}").stat().st_size > 0
+            assert_figure(fig_dir / f"{name}.{ext}")
     for example in ("success", "failure"):
         with Image.open(fig_dir / f"trial_{example}.gif") as im:
             assert im.format == "GIF"

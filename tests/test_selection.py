@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from conftest import assert_figure
 from sbotlab import ctrnn, io
 from sbotlab.analyses import selection
 from sbotlab.cli import main
@@ -210,4 +211,4 @@ def test_selection_outputs_e2e(e2e_root):
         assert (e2e_root / f"data/test/selection/chunk{k}.nc").exists()
         assert (e2e_root / f"benchmarks/test/selection/chunk{k}.tsv").exists()
     for ext in ("png", "pdf"):
-        assert (e2e_root / f"figures/test/selection_pool.{ext}").stat().st_size > 0
+        assert_figure(e2e_root / f"figures/test/selection_pool.{ext}")

@@ -129,6 +129,7 @@ def apply(marks):
     return decorate
 
 
+@pytest.mark.slow
 def test_profiles_combine(monkeypatch, tmp_path):
     """profiles/default (read on every run) must not override what profiles/slurm sets for a cluster."""
     from snakemake.cli import parse_args

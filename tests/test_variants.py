@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
+from conftest import snakemake
 from placed import placed_state
 from sbotlab import evaluate, sensors, variants, world
 from sbotlab.analyses import noise
@@ -167,11 +168,12 @@ def test_bad_variants_are_named(section, message):
         variants.resolve(_config(section), _schema_validate)
 
 
+@pytest.mark.slow
 def test_bad_variant_stops_snakemake_before_any_job(tmp_path):
     cfg = tmp_path / "bad.yaml"
     cfg.write_text("variants:\n  fine: {}\n  x:\n    world: {motor_levles: 3}\n")
-    r = subprocess.run([sys.executable, "-m", "snakemake", "-n", "--cores", "1", "--configfile", str(cfg),
-                        "--config", "scale=test"], capture_output=True, text=True, cwd=ROOT)
+    r = snakemake(ROOT, "-n", "--cores", "1", "--configfile", str(cfg), "--config", "scale=test", check=False,
+                  timeout=120)
     assert r.returncode != 0 and "motor_levles" in (r.stdout + r.stderr)
 
 

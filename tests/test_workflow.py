@@ -7,8 +7,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import copy_worktree, snakemake
+from conftest import assert_figure, copy_worktree, snakemake
 from sbotlab import io
+
+pytestmark = pytest.mark.slow  # every test here runs Snakemake
 
 
 @pytest.fixture(scope="module")
@@ -74,7 +76,7 @@ def test_evolution_stage_outputs(e2e_root):
     assert cfg["scale"] == "test" and cfg["evolution"]["generations"] == 6
     for fig in ("evolution_curves", "run_table"):
         for ext in ("png", "pdf"):
-            assert (e2e_root / f"figures/test/{fig}.{ext}").stat().st_size > 1000
+            assert_figure(e2e_root / f"figures/test/{fig}.{ext}")
     log = (e2e_root / "logs/test/evolve/run1.log").read_text()
     lines = [ln for ln in log.splitlines() if ln.startswith("generation ")]
     assert len(lines) == 6 and all(("best" in ln and "mean" in ln and "s/gen" in ln and "ETA" in ln) for ln in lines)

@@ -30,9 +30,11 @@ asymmetry of the size of a rounding error is enough to allocate roles.
 """
 from __future__ import annotations
 
-
 import numpy as np
 import xarray as xr
+
+from ..cli import UsageError, check_seed, load_workflow_config, writable_output
+from ..io import DatasetError, open_dataset, write_dataset
 
 CONDITIONS = ("asymmetric", "symmetric", "symmetric+1")
 # Key streams under the sweep's seed: symmetric and symmetric+1 share one.
@@ -58,7 +60,6 @@ def load_chosen_genotype(path) -> tuple[np.ndarray, dict]:
     holds no usable genotype.
     """
     from .. import ctrnn
-    from ..io import DatasetError, open_dataset
 
     ds = open_dataset(path)
     name = next((v for v in GENOTYPE_VARIABLES if v in ds.variables), None)
@@ -88,9 +89,9 @@ def load_chosen_genotype(path) -> tuple[np.ndarray, dict]:
 
 def condition_duplets(condition: str) -> np.ndarray:
     """The (alpha, beta) duplets of a condition, radians."""
-    from .. import orientations
+    from .. import orientations, paper
 
-    d = orientations.duplets(8)
+    d = orientations.duplets(paper.NOISE_THETA_N)
     sym = orientations.is_symmetric(d)
     if condition == "asymmetric":
         return d[~sym]
@@ -340,49 +341,47 @@ def _gripper_l_fraction(gripper):
 # ---------------------------------------------------------------- command line
 
 
-def register(sub):
-    for name, help_, out, func in (
-        ("noise-sweep", "the noise sweep of Fig. 5 on the selected controller", "noise_sweep.nc", run),
-        ("noise-breakdown", "symmetric success with only motor, sensor or initial noise scaled", "noise_breakdown.nc",
-         run_breakdown),
-    ):
-        p = sub.add_parser(name, help=help_)
-        p.add_argument("--selection", required=True, help="selection.nc holding the chosen genotype")
-        p.add_argument("--out", required=True, help=f"{out} to write")
-        p.add_argument("--levels", required=True, type=float, nargs="+", help="noise factors, e.g. 0 0.01 0.1 1")
-        p.add_argument("--trials", required=True, type=int, help="trials per condition (or component) and level")
-        p.add_argument("--seed", required=True, type=int)
-        p.add_argument("--workflow-config", default=None, help="resolved workflow config (for provenance)")
-        p.set_defaults(func=func)
+def _sweep_arguments(p, out: str):
+    p.add_argument("--selection", required=True, help="selection.nc holding the chosen genotype")
+    p.add_argument("--out", required=True, help=f"{out} to write")
+    p.add_argument("--levels", required=True, type=float, nargs="+", help="noise factors, e.g. 0 0.01 0.1 1")
+    p.add_argument("--trials", required=True, type=int, help="trials per condition (or component) and level")
+    p.add_argument("--seed", required=True, type=int)
+    p.add_argument("--workflow-config", default=None, help="resolved workflow config (for provenance)")
 
-    f = sub.add_parser("noise-figure", help="Fig. 5: mean fitness against the noise factor")
+
+def sweep_arguments(p):
+    _sweep_arguments(p, "noise_sweep.nc")
+    return run
+
+
+def breakdown_arguments(p):
+    _sweep_arguments(p, "noise_breakdown.nc")
+    return run_breakdown
+
+
+def figure_arguments(f):
     f.add_argument("sweep", help="noise_sweep.nc")
     f.add_argument("--out", required=True, help="PNG path (a PDF is written beside it)")
-    f.set_defaults(func=run_figure)
+    return run_figure
 
 
 def _sweep_inputs(args):
     """Check a sweep command's options; (output path, workflow config, genotype, selection info)."""
-    from .. import cli
-
-    parser = args._parser
     if args.trials < 1:
-        parser.error(f"--trials must be a positive integer, got {args.trials}")
+        raise UsageError(f"--trials must be a positive integer, got {args.trials}")
     if any(not np.isfinite(v) or v < 0 for v in args.levels):
-        parser.error(f"--levels must be finite numbers >= 0, got {args.levels}")
+        raise UsageError(f"--levels must be finite numbers >= 0, got {args.levels}")
     if len(set(args.levels)) != len(args.levels):
-        parser.error(f"--levels must be distinct, got {args.levels}")
-    if not 0 <= args.seed < 2**32:
-        parser.error(f"--seed must be in [0, 2**32), got {args.seed}")
-    out = cli.writable_output(parser, args.out)
-    config = cli.load_workflow_config(args.workflow_config)
+        raise UsageError(f"--levels must be distinct, got {args.levels}")
+    check_seed(args.seed)
+    out = writable_output(args.out)
+    config = load_workflow_config(args.workflow_config)
     genotype, info = load_chosen_genotype(args.selection)
     return out, config, genotype, info
 
 
 def run(args):
-    from ..io import write_dataset
-
     out, config, genotype, info = _sweep_inputs(args)
     ds = sweep(genotype, args.levels, args.trials, args.seed)
     ds.attrs.update({f"selection_{k}": v for k, v in info.items()})
@@ -399,8 +398,6 @@ def run(args):
 
 
 def run_breakdown(args):
-    from ..io import write_dataset
-
     out, config, genotype, info = _sweep_inputs(args)
     ds = breakdown(genotype, args.levels, args.trials, args.seed)
     ds.attrs.update({f"selection_{k}": v for k, v in info.items()})
@@ -413,7 +410,6 @@ def run_breakdown(args):
 
 
 def run_figure(args):
-    from ..io import open_dataset
     from ..plots import noise as plot
 
     ds = open_dataset(args.sweep, required=("mean_fitness", "fitness_ci_low", "fitness_ci_high", "success_rate"))

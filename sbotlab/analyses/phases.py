@@ -58,6 +58,8 @@ from typing import NamedTuple
 import numpy as np
 import xarray as xr
 
+from ..cli import UsageError, check_seed, load_workflow_config, writable_output
+from ..io import open_dataset, write_dataset
 from .noise import condition_duplets, load_chosen_genotype, round_robin_trials
 
 PHASES = ("starting", "RA", "gripping")
@@ -594,44 +596,40 @@ def _pct(x):
 # ---------------------------------------------------------------- command line
 
 
-def register(sub):
-    p = sub.add_parser("traces", help="record full traces of the selected controller (asymmetric and symmetric starts)")
+def traces_arguments(p):
     p.add_argument("--selection", required=True, help="selection.nc holding the chosen genotype")
     p.add_argument("--out", required=True, help="traces.nc to write")
     p.add_argument("--trials", required=True, type=int, help="trials, half asymmetric and half symmetric")
     p.add_argument("--seed", required=True, type=int)
     p.add_argument("--noise-scale", type=float, default=1.0)
     p.add_argument("--workflow-config", default=None)
-    p.set_defaults(func=run_traces)
+    return run_traces
 
-    q = sub.add_parser("phases", help="behavioural phases, oscillation, activations and symmetry breaking")
+
+def phases_arguments(q):
     q.add_argument("traces", help="traces.nc")
     q.add_argument("--out", required=True, help="phases.nc to write")
     q.add_argument("--workflow-config", default=None)
-    q.set_defaults(func=run_phases)
+    return run_phases
 
-    f = sub.add_parser("phases-figures", help="figures of the phase analysis")
+
+def figures_arguments(f):
     f.add_argument("phases", help="phases.nc")
     f.add_argument("--durations", required=True, help="PNG: phase durations and RA oscillation")
     f.add_argument("--activation", required=True, help="PNG: activation heat map")
     f.add_argument("--example", required=True, help="PNG: example neuron time series")
     f.add_argument("--symmetry", required=True, help="PNG: symmetry breaking and role predictability")
-    f.set_defaults(func=run_figures)
+    return run_figures
 
 
 def run_traces(args):
-    from .. import cli
-    from ..io import write_dataset
-
-    parser = args._parser
     if args.trials < 2:
-        parser.error(f"--trials must be at least 2 (half asymmetric, half symmetric), got {args.trials}")
-    if not 0 <= args.seed < 2**32:
-        parser.error(f"--seed must be in [0, 2**32), got {args.seed}")
+        raise UsageError(f"--trials must be at least 2 (half asymmetric, half symmetric), got {args.trials}")
+    check_seed(args.seed)
     if not np.isfinite(args.noise_scale) or args.noise_scale < 0:
-        parser.error(f"--noise-scale must be a finite number >= 0, got {args.noise_scale}")
-    out = cli.writable_output(parser, args.out)
-    config = cli.load_workflow_config(args.workflow_config)
+        raise UsageError(f"--noise-scale must be a finite number >= 0, got {args.noise_scale}")
+    out = writable_output(args.out)
+    config = load_workflow_config(args.workflow_config)
     genotype, info = load_chosen_genotype(args.selection)
     ds = record_traces(genotype, args.trials, args.seed, args.noise_scale)
     ds.attrs.update({f"selection_{k}": v for k, v in info.items()})
@@ -644,11 +642,8 @@ def run_traces(args):
 
 
 def run_phases(args):
-    from .. import cli
-    from ..io import open_dataset, write_dataset
-
-    out = cli.writable_output(args._parser, args.out)
-    config = cli.load_workflow_config(args.workflow_config)
+    out = writable_output(args.out)
+    config = load_workflow_config(args.workflow_config)
     traces = open_dataset(args.traces, required=("pos", "heading", "y", "gripper", "end_step", "genotype", "condition"))
     ds = analyse(traces)
     ds.attrs.update({k: v for k, v in traces.attrs.items() if k.startswith("selection_")})
@@ -660,7 +655,6 @@ def run_phases(args):
 
 
 def run_figures(args):
-    from ..io import open_dataset
     from ..plots import phases as plot
 
     ds = open_dataset(args.phases, required=("duration", "activation", "example_activation", "ydist_quantiles"))

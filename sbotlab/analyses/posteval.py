@@ -22,18 +22,20 @@ that goes through a role-allocation phase), fixed fractions otherwise.
 """
 from __future__ import annotations
 
-import sys
-
 import numpy as np
 import xarray as xr
 
-from ..io import DatasetError, open_dataset
+from .. import paper
+from ..cli import UsageError, check_positive, load_workflow_config, writable_output
+from ..io import DatasetError, open_dataset, write_dataset
 from . import roles
 
-SELECTION_VARS = ("chosen_genotype", "chosen_run", "chosen_generation", "fallback_used")
+# selection.nc's variables that name the chosen controller (sbotlab.analyses.selection.SELECTION_VARS: all it holds)
+CHOSEN_VARS = ("chosen_genotype", "chosen_run", "chosen_generation", "fallback_used")
 POSTEVAL_VARS = ("success", "gripper", "fitness", "end_step", "n_collisions", "success_rate", "role_ratio")
 POSTEVAL_MAX_COLLISIONS = 1
-PHASES = ("initial", "starting", "role allocation", "gripping", "grip")
+# the five moments Fig. 3 shows (the behavioural phases are sbotlab.analyses.phases.PHASES)
+SNAPSHOT_PHASES = ("initial", "starting", "role allocation", "gripping", "grip")
 GRIP_LEAD_STEPS = 10  # the 'gripping' snapshot: 2 s (10 steps) before the trial's last step
 END_CRITERION = (
     "a post-evaluation trial ends at a grip (success), at the first penalised collision, i.e. one that is "
@@ -64,9 +66,12 @@ def end_criterion(max_collisions: int) -> str:
 
 def chosen_genotype(sel: xr.Dataset) -> np.ndarray:
     """The chosen controller's genotype (263,) from a selection dataset."""
+    from ..ctrnn import GENOTYPE_LENGTH
+
     g = np.asarray(sel["chosen_genotype"].values, dtype=np.float64)
-    if g.ndim != 1 or not np.all(np.isfinite(g)):
-        raise DatasetError("selection dataset: chosen_genotype must be a finite 1-D genotype")
+    if g.shape != (GENOTYPE_LENGTH,) or not np.all(np.isfinite(g)):
+        raise DatasetError(f"selection dataset: chosen_genotype must be {GENOTYPE_LENGTH} finite genes, "
+                           f"got shape {g.shape}")
     return g
 
 
@@ -106,7 +111,8 @@ def to_duplet_trial(res: xr.Dataset, duplets_rad, n_per_duplet: int) -> xr.Datas
     return roles.summarise(ds)
 
 
-def posteval_dataset(genotype, theta_n: int = 8, trials_per_duplet: int = 1000, seed: int = 2002,
+def posteval_dataset(genotype, theta_n: int = paper.POSTEVAL_THETA_N,
+                     trials_per_duplet: int = paper.POSTEVAL_TRIALS_PER_DUPLET, seed: int = 2002,
                      noise_scale: float = 1.0, max_collisions: int = POSTEVAL_MAX_COLLISIONS) -> xr.Dataset:
     """Post-evaluate one genotype on Theta_n duplets x trials_per_duplet; dims (duplet, trial)."""
     from .. import evaluate, orientations
@@ -186,7 +192,8 @@ def typical_trial(end_steps, candidates, prefer=None) -> int | None:
     return int(cand[np.argmin(np.abs(e - np.median(e)))])
 
 
-def snapshot_dataset(genotype, seed: int = 5005, theta_n: int = 8, trials_per_duplet: int = 4,
+def snapshot_dataset(genotype, seed: int = 5005, theta_n: int = paper.POSTEVAL_THETA_N,
+                     trials_per_duplet: int = 4,
                      noise_scale: float = 1.0, max_collisions: int = POSTEVAL_MAX_COLLISIONS) -> xr.Dataset:
     """Record the genotype on Theta_n x trials_per_duplet trials; keep one successful and one failed trial.
 
@@ -225,14 +232,14 @@ def snapshot_dataset(genotype, seed: int = 5005, theta_n: int = 8, trials_per_du
     out["phase_step"] = (
         ("trial", "phase"),
         np.stack([phase_steps[i] if phase_steps[i] is not None else snapshot_steps(int(end[i])) for _, i in kept])
-        if kept else np.zeros((0, len(PHASES)), int),
+        if kept else np.zeros((0, len(SNAPSHOT_PHASES)), int),
         {"long_name": "steps shown in Fig. 3",
          "comment": "phases_detected: middle steps of the detected starting, RA and gripping phases "
                     "(phase_snapshot_steps); otherwise fixed fractions of the trial (snapshot_steps)"},
     )
     out["phases_detected"] = ("trial", detected,
                               {"long_name": "phase_step comes from the detected phases of the trial"})
-    out = out.assign_coords(phase=("phase", np.array(PHASES, dtype=object)))
+    out = out.assign_coords(phase=("phase", np.array(SNAPSHOT_PHASES, dtype=object)))
     out.attrs.update({
         "n_recorded": int(len(trials)),
         "n_recorded_success": int(ok.sum()),
@@ -251,7 +258,7 @@ def snapshot_dataset(genotype, seed: int = 5005, theta_n: int = 8, trials_per_du
 def _add_common(p, trials_default):
     p.add_argument("--selection", required=True, help="selection.nc with the chosen genotype")
     p.add_argument("--out", required=True, help="dataset to write")
-    p.add_argument("--theta-n", type=int, default=8)
+    p.add_argument("--theta-n", type=int, default=paper.POSTEVAL_THETA_N)
     p.add_argument("--trials-per-duplet", type=int, default=trials_default)
     p.add_argument("--noise-scale", type=float, default=1.0)
     p.add_argument("--max-collisions", type=int, default=POSTEVAL_MAX_COLLISIONS,
@@ -259,24 +266,16 @@ def _add_common(p, trials_default):
     p.add_argument("--workflow-config", default=None, help="resolved workflow config, for provenance")
 
 
-def register(sub):
-    p = sub.add_parser("posteval", help="post-evaluate the chosen controller on Theta_8 (Fig. 4)")
-    _add_common(p, 1000)
+def posteval_arguments(p):
+    _add_common(p, paper.POSTEVAL_TRIALS_PER_DUPLET)
     p.add_argument("--seed", type=int, default=2002)
-    p.set_defaults(func=run_posteval)
+    return run_posteval
 
-    s = sub.add_parser("snapshots", help="record trials of the chosen controller for Fig. 3")
+
+def snapshots_arguments(s):
     _add_common(s, 4)
     s.add_argument("--seed", type=int, default=5005)
-    s.set_defaults(func=run_snapshots)
-
-
-def _check_args(args):
-    for name in ("theta_n", "trials_per_duplet", "max_collisions"):
-        if getattr(args, name) < 1:
-            args._parser.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
-    if not np.isfinite(args.noise_scale) or args.noise_scale < 0:
-        args._parser.error(f"--noise-scale must be a finite number >= 0, got {args.noise_scale}")
+    return run_snapshots
 
 
 def _selection_attrs(sel: xr.Dataset) -> dict:
@@ -287,30 +286,23 @@ def _selection_attrs(sel: xr.Dataset) -> dict:
     }
 
 
-def _run(args, build):
-    """Open the selection, build the dataset and write it: (exit code, dataset or None)."""
-    from .. import cli, io
-
-    _check_args(args)
-    out = cli.writable_output(args._parser, args.out)
-    config = cli.load_workflow_config(args.workflow_config)
-    try:
-        sel = open_dataset(args.selection, required=SELECTION_VARS)
-        genotype = chosen_genotype(sel)
-        ds = build(genotype)
-    except (DatasetError, ValueError) as exc:
-        print(f"sbotlab {args.command}: error: {exc}", file=sys.stderr)
-        return 1, None
+def _run(args, build) -> xr.Dataset:
+    """Check the options, open the selection, build the dataset and write it."""
+    check_positive(args, "theta_n", "trials_per_duplet", "max_collisions")
+    if not np.isfinite(args.noise_scale) or args.noise_scale < 0:
+        raise UsageError(f"--noise-scale must be a finite number >= 0, got {args.noise_scale}")
+    out = writable_output(args.out)
+    config = load_workflow_config(args.workflow_config)
+    sel = open_dataset(args.selection, required=CHOSEN_VARS)
+    ds = build(chosen_genotype(sel))
     ds.attrs.update(_selection_attrs(sel))
-    io.write_dataset(ds, out, config=config, seed=args.seed)
-    return 0, ds
+    write_dataset(ds, out, config=config, seed=args.seed)
+    return ds
 
 
 def run_posteval(args) -> int:
-    code, ds = _run(args, lambda g: posteval_dataset(g, args.theta_n, args.trials_per_duplet, args.seed,
-                                                     args.noise_scale, args.max_collisions))
-    if code:
-        return code
+    ds = _run(args, lambda g: posteval_dataset(g, args.theta_n, args.trials_per_duplet, args.seed,
+                                               args.noise_scale, args.max_collisions))
     sym = ds["symmetric"].values
     print(
         f"posteval: {ds.sizes['duplet']} duplets x {ds.sizes['trial']} trials; success rate "
@@ -322,10 +314,8 @@ def run_posteval(args) -> int:
 
 
 def run_snapshots(args) -> int:
-    code, ds = _run(args, lambda g: snapshot_dataset(g, args.seed, args.theta_n, args.trials_per_duplet,
-                                                     args.noise_scale, args.max_collisions))
-    if code:
-        return code
+    ds = _run(args, lambda g: snapshot_dataset(g, args.seed, args.theta_n, args.trials_per_duplet,
+                                               args.noise_scale, args.max_collisions))
     print(
         f"snapshots: {ds.attrs['n_recorded_success']} of {ds.attrs['n_recorded']} recorded trials succeeded; "
         f"kept {list(ds['example'].values)}"

@@ -41,7 +41,9 @@ import time
 import numpy as np
 import xarray as xr
 
-from ..io import DatasetError, open_dataset
+from .. import paper
+from ..cli import UsageError, check_positive, load_workflow_config, writable_output
+from ..io import DatasetError, open_dataset, write_dataset
 
 EVOLUTION_VARS = ("best_genotype", "best_fitness", "reached_F100", "max_fitness")
 SELECTION_VARS = ("chosen_genotype", "chosen_run", "chosen_generation", "mean_fitness", "success_rate", "fallback_used")
@@ -50,10 +52,7 @@ CHUNK_VARS = ("mean_fitness", "success_rate", "duplet_mean_fitness", "duplet_suc
 SETTINGS = ("first_generation", "stride", "theta_n", "trials_per_duplet", "seed", "noise_scale", "max_collisions", "chunks",
             "method", "race_first", "race_z")
 METHODS = ("racing", "exhaustive")
-PAPER_POOL = 20_000  # 4 runs x generations 5,000-9,999
-PAPER_TRIALS = 36_000  # 36 duplets x 1,000
 ROWS_PER_CALL = 16_384  # genotype x trial rows per evaluate() call (bounds memory)
-SECTION5_MAX_COLLISIONS = 20
 
 
 # ------------------------------------------------------------------ pool
@@ -118,7 +117,7 @@ def pool_generations(generations, first_generation: int, stride: int) -> np.ndar
     g = np.asarray(generations, dtype=np.int64)
     keep = (g >= first_generation) & ((g - first_generation) % int(stride) == 0)
     if not keep.any():
-        raise ValueError(
+        raise DatasetError(
             f"no generation >= first_generation {first_generation} in the evolution dataset "
             f"(its generations run {g.min()}..{g.max()})"
         )
@@ -183,7 +182,7 @@ def _empty_summaries(G: int, n_duplets: int) -> dict:
 
 
 def evaluate_members(genotypes, trials, n_duplets: int, noise_scale: float = 1.0,
-                     max_collisions: int = SECTION5_MAX_COLLISIONS, rows_per_call: int = ROWS_PER_CALL,
+                     max_collisions: int = paper.MAX_COLLISIONS, rows_per_call: int = ROWS_PER_CALL,
                      warmup: bool = True):
     """Per-member summaries of ``genotypes`` (G, 263) on ``trials``.
 
@@ -248,7 +247,7 @@ def race_drops(sums, sq_sums, n: int, alive, z: float):
 
 
 def race_members(genotypes, trials, n_duplets: int, noise_scale: float = 1.0,
-                 max_collisions: int = SECTION5_MAX_COLLISIONS, first: int = 1, z: float = 3.0,
+                 max_collisions: int = paper.MAX_COLLISIONS, first: int = 1, z: float = 3.0,
                  rows_per_call: int = ROWS_PER_CALL):
     """Race ``genotypes`` (G, 263) over ``trials``; the summaries of evaluate_members plus the race's record.
 
@@ -356,7 +355,7 @@ def _duplet_coords(d):
 
 def chunk_dataset(evo: xr.Dataset, k: int, chunks: int, first_generation: int, stride: int, theta_n: int,
                   trials_per_duplet: int, seed: int, noise_scale: float = 1.0,
-                  max_collisions: int = SECTION5_MAX_COLLISIONS, method: str = "exhaustive",
+                  max_collisions: int = paper.MAX_COLLISIONS, method: str = "exhaustive",
                   race_first: int = 1, race_z: float = 3.0) -> xr.Dataset:
     """Evaluate chunk ``k`` of the pool; a Dataset with dims member (this chunk's) and duplet."""
     if method not in METHODS:
@@ -501,6 +500,7 @@ def merge_chunks(evo: xr.Dataset, chunk_list, names=None) -> xr.Dataset:
     ok = np.isfinite(seconds) & (sizes > 0)
     spm = float(np.sum(seconds[ok] * sizes[ok]) / np.sum(sizes[ok])) if ok.any() else float("nan")
     spt = spm / int(a["n_trials"])
+    paper_trials = paper.value(paper.SELECTION, "trials")
     rule = (
         "fallback: no run reached F = 100; pool taken from the run(s) with the highest best fitness"
         if fallback else "pool taken from the runs whose best genotype reached F = 100"
@@ -535,9 +535,9 @@ def merge_chunks(evo: xr.Dataset, chunk_list, names=None) -> xr.Dataset:
         else int(a["n_trials"]) * len(mf),
         "seconds_per_member": spm,
         "seconds_per_trial": spt,
-        "paper_scale_estimate_core_hours": spt * PAPER_POOL * PAPER_TRIALS / 3600.0,
+        "paper_scale_estimate_core_hours": spt * paper.POOL_SIZE * paper_trials / 3600.0,
         "paper_scale_estimate_note": (
-            f"{PAPER_POOL} pool members x {PAPER_TRIALS} trials at the measured seconds per trial, on one core "
+            f"{paper.POOL_SIZE} pool members x {paper_trials} trials at the measured seconds per trial, on one core "
             "of the machine named in 'machine'; a batch of trials runs until its longest trial ends, so the "
             "cost per trial depends little on the controller once some trials last the full 250 steps"
         ),
@@ -549,19 +549,18 @@ def merge_chunks(evo: xr.Dataset, chunk_list, names=None) -> xr.Dataset:
 # -------------------------------------------------------------------- CLI
 
 
-def register(sub):
-    p = sub.add_parser("select-chunk", help="evaluate one chunk of the selection pool on the Theta_n trial set")
+def chunk_arguments(p):
     p.add_argument("--evolution", required=True, help="evolution.nc (combined runs)")
     p.add_argument("--out", required=True, help="chunk dataset to write")
     p.add_argument("--chunk", type=int, required=True, help="chunk index, 0-based")
     p.add_argument("--chunks", type=int, required=True, help="number of chunks the pool is split into")
-    p.add_argument("--first-generation", type=int, default=5000)
+    p.add_argument("--first-generation", type=int, default=paper.POOL_FIRST_GENERATION)
     p.add_argument("--stride", type=int, default=1)
-    p.add_argument("--theta-n", type=int, default=8)
-    p.add_argument("--trials-per-duplet", type=int, default=1000)
+    p.add_argument("--theta-n", type=int, default=paper.SELECTION_THETA_N)
+    p.add_argument("--trials-per-duplet", type=int, default=paper.SELECTION_TRIALS_PER_DUPLET)
     p.add_argument("--seed", type=int, default=1001)
     p.add_argument("--noise-scale", type=float, default=1.0)
-    p.add_argument("--max-collisions", type=int, default=SECTION5_MAX_COLLISIONS,
+    p.add_argument("--max-collisions", type=int, default=paper.MAX_COLLISIONS,
                    help="a trial ends at this many penalised collisions (section 5: 20)")
     p.add_argument("--method", choices=METHODS, default="exhaustive",
                    help="racing: drop members whose upper bound falls below the best lower bound; exhaustive: "
@@ -569,43 +568,34 @@ def register(sub):
     p.add_argument("--race-first", type=int, default=1, help="racing: repeats per duplet in the first slice")
     p.add_argument("--race-z", type=float, default=3.0, help="racing: confidence bounds at mean +- z standard errors")
     p.add_argument("--workflow-config", default=None, help="resolved workflow config, for provenance")
-    p.set_defaults(func=run_chunk)
+    return run_chunk
 
-    m = sub.add_parser("select-merge", help="merge the selection chunks and choose the controller")
+
+def merge_arguments(m):
     m.add_argument("--evolution", required=True, help="evolution.nc the chunks were made from")
     m.add_argument("--out", required=True, help="selection.nc to write")
     m.add_argument("--workflow-config", default=None)
     m.add_argument("chunk_files", nargs="+", metavar="CHUNK", help="the chunk datasets")
-    m.set_defaults(func=run_merge)
-
-
-def _fail(args, message) -> int:
-    print(f"sbotlab {args.command}: error: {message}", file=sys.stderr)
-    return 1
+    return run_merge
 
 
 def run_chunk(args) -> int:
-    from .. import cli, io
-
     if args.chunks < 1:
-        args._parser.error(f"--chunks must be >= 1, got {args.chunks}")
+        raise UsageError(f"--chunks must be >= 1, got {args.chunks}")
     if not 0 <= args.chunk < args.chunks:
-        args._parser.error(f"--chunk must be in 0..{args.chunks - 1}, got {args.chunk}")
+        raise UsageError(f"--chunk must be in 0..{args.chunks - 1}, got {args.chunk}")
     if not (np.isfinite(args.race_z) and args.race_z >= 0):
-        args._parser.error(f"--race-z must be a finite number >= 0, got {args.race_z}")
-    for name in ("stride", "theta_n", "trials_per_duplet", "max_collisions", "race_first"):
-        if getattr(args, name) < 1:
-            args._parser.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
-    out = cli.writable_output(args._parser, args.out)
-    config = cli.load_workflow_config(args.workflow_config)
-    try:
-        evo = check_evolution(open_dataset(args.evolution, required=EVOLUTION_VARS, load=False), args.evolution)
-        ds = chunk_dataset(evo, args.chunk, args.chunks, args.first_generation, args.stride, args.theta_n,
-                           args.trials_per_duplet, args.seed, args.noise_scale, args.max_collisions,
-                           args.method, args.race_first, args.race_z)
-    except (DatasetError, ValueError) as exc:
-        return _fail(args, exc)
-    io.write_dataset(ds, out, config=config, seed=args.seed)
+        raise UsageError(f"--race-z must be a finite number >= 0, got {args.race_z}")
+    check_positive(args, "stride", "theta_n", "trials_per_duplet", "max_collisions", "race_first")
+    if args.first_generation < 0:
+        raise UsageError(f"--first-generation must be >= 0, got {args.first_generation}")
+    out = writable_output(args.out)
+    config = load_workflow_config(args.workflow_config)
+    evo = check_evolution(open_dataset(args.evolution, required=EVOLUTION_VARS, load=False), args.evolution)
+    ds = chunk_dataset(evo, args.chunk, args.chunks, args.first_generation, args.stride, args.theta_n,
+                       args.trials_per_duplet, args.seed, args.noise_scale, args.max_collisions,
+                       args.method, args.race_first, args.race_z)
+    write_dataset(ds, out, config=config, seed=args.seed)
     n = ds.sizes["member"]
     print(f"chunk {args.chunk}/{args.chunks}: {n} of {ds.attrs['pool_size']} pool members x {ds.attrs['n_trials']} "
           f"trials in {ds.attrs['eval_seconds']:.1f} s ({ds.attrs['seconds_per_member']:.3f} s per member; "
@@ -615,17 +605,12 @@ def run_chunk(args) -> int:
 
 
 def run_merge(args) -> int:
-    from .. import cli, io
-
-    out = cli.writable_output(args._parser, args.out)
-    config = cli.load_workflow_config(args.workflow_config)
-    try:
-        evo = check_evolution(open_dataset(args.evolution, required=EVOLUTION_VARS, load=False), args.evolution)
-        chunks = [open_dataset(p, required=CHUNK_VARS) for p in args.chunk_files]
-        ds = merge_chunks(evo, chunks, names=args.chunk_files)
-    except (DatasetError, ValueError) as exc:
-        return _fail(args, exc)
-    io.write_dataset(ds, out, config=config, seed=int(ds.attrs["seed"]))
+    out = writable_output(args.out)
+    config = load_workflow_config(args.workflow_config)
+    evo = check_evolution(open_dataset(args.evolution, required=EVOLUTION_VARS, load=False), args.evolution)
+    chunks = [open_dataset(p, required=CHUNK_VARS) for p in args.chunk_files]
+    ds = merge_chunks(evo, chunks, names=args.chunk_files)
+    write_dataset(ds, out, config=config, seed=int(ds.attrs["seed"]))
     print(
         f"selection: {ds.attrs['selection_rule']}; pool of {ds.attrs['pool_size']} members from runs "
         f"{np.atleast_1d(ds.attrs['pooled_runs']).tolist()}; chosen run {int(ds.chosen_run)} generation {int(ds.chosen_generation)} "

@@ -14,10 +14,14 @@ quantities the chapter reports, from each variant's datasets.
 """
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import numpy as np
 import xarray as xr
 
-from ..io import DatasetError, open_dataset
+from ..cli import check_positive, load_workflow_config, writable_output
+from ..io import DatasetError, open_dataset, write_dataset
 
 Z95 = 1.959963984540054
 TIE_LEVEL = 0.95
@@ -133,8 +137,6 @@ def pool_roles(selection: xr.Dataset, evolution: xr.Dataset, top: int, theta_n: 
 
 def summarise_variant(folder) -> dict:
     """The chapter's quantities for one variant's folder of datasets."""
-    from pathlib import Path
-
     folder = Path(folder)
     evo = open_dataset(folder / "evolution.nc", required=("reached_F100", "first_generation_F100", "max_fitness"))
     pe = open_dataset(folder / "posteval.nc", required=("success", "gripper", "role_ratio"))
@@ -190,8 +192,6 @@ def summarise_variant(folder) -> dict:
 
 def summary_dataset(data_dir, names, descriptions=None) -> xr.Dataset:
     """The ``variants_summary.nc`` dataset: rows for ``names`` ('baseline' = data_dir itself)."""
-    from pathlib import Path
-
     rows, curves = [], []
     for name in names:
         folder = Path(data_dir) if name == "baseline" else Path(data_dir) / "variants" / name
@@ -232,8 +232,7 @@ def summary_dataset(data_dir, names, descriptions=None) -> xr.Dataset:
 # ---------------------------------------------------------------- command line
 
 
-def register(sub):
-    p = sub.add_parser("pool-roles", help="role ratios of the top selection-pool members, and which are tied")
+def pool_roles_arguments(p):
     p.add_argument("--selection", required=True)
     p.add_argument("--evolution", required=True)
     p.add_argument("--out", required=True)
@@ -243,32 +242,28 @@ def register(sub):
     p.add_argument("--seed", type=int, required=True)
     p.add_argument("--max-collisions", type=int, required=True)
     p.add_argument("--workflow-config", default=None)
-    p.set_defaults(func=_run_pool_roles)
+    return _run_pool_roles
 
-    s = sub.add_parser("variants-summary", help="one row per reconstruction variant (book/sensitivity.md)")
+
+def summary_arguments(s):
     s.add_argument("--data", required=True, help="data/<scale>")
     s.add_argument("--names", nargs="+", required=True, help="'baseline' and the variant names")
     s.add_argument("--out", required=True)
     s.add_argument("--workflow-config", default=None)
-    s.set_defaults(func=_run_summary)
+    return _run_summary
 
-    f = sub.add_parser("variants-figure", help="symmetric noise curves of all variants")
+
+def figure_arguments(f):
     f.add_argument("summary")
     f.add_argument("--out", required=True)
     f.add_argument("--workflow-config", default=None)
-    f.set_defaults(func=_run_figure)
+    return _run_figure
 
 
 def _run_pool_roles(args):
-    from .. import cli
-    from ..io import write_dataset
-
-    parser = args._parser
-    for name in ("top", "theta_n", "trials_per_duplet", "max_collisions"):
-        if getattr(args, name) < 1:
-            parser.error(f"--{name.replace('_', '-')} must be a positive integer, got {getattr(args, name)}")
-    out = cli.writable_output(parser, args.out)
-    config = cli.load_workflow_config(args.workflow_config)
+    check_positive(args, "top", "theta_n", "trials_per_duplet", "max_collisions", what="must be a positive integer")
+    out = writable_output(args.out)
+    config = load_workflow_config(args.workflow_config)
     sel = open_dataset(args.selection, required=("mean_fitness", "chosen_member"))
     evo = open_dataset(args.evolution, required=("best_genotype",))
     ds = pool_roles(sel, evo, args.top, args.theta_n, args.trials_per_duplet, args.seed, args.max_collisions)
@@ -279,14 +274,8 @@ def _run_pool_roles(args):
 
 
 def _run_summary(args):
-    import json
-    from pathlib import Path
-
-    from .. import cli
-    from ..io import write_dataset
-
-    out = cli.writable_output(args._parser, args.out)
-    config = cli.load_workflow_config(args.workflow_config)
+    out = writable_output(args.out)
+    config = load_workflow_config(args.workflow_config)
     descriptions = {"baseline": "this reconstruction's defaults"}
     for name in args.names:
         path = Path(args.data) / "variants" / name / "config.json"
@@ -299,11 +288,10 @@ def _run_summary(args):
 
 
 def _run_figure(args):
-    from .. import cli
-    from ..plots.variants import noise_curves
     from ..plots.common import save_figure
+    from ..plots.variants import noise_curves
 
-    config = cli.load_workflow_config(args.workflow_config)
+    config = load_workflow_config(args.workflow_config)
     ds = open_dataset(args.summary, required=("sym_success", "asym_success"))
     save_figure(noise_curves(ds, config), args.out)
     return 0

@@ -22,7 +22,8 @@ from matplotlib.ticker import MaxNLocator
 from .. import paper
 from .common import PAGE_WIDTH_IN, PALETTE, PAPER_STYLE, SMALL_PT, scale_caption
 
-GROUPS = (("asymmetric", False), ("symmetric", True))
+# the two kinds of Theta_8 duplet and their value of the "symmetric" variable
+DUPLET_KINDS = (("asymmetric", False), ("symmetric", True))
 
 
 def _controller_note(ds) -> str:
@@ -86,7 +87,7 @@ def _box_panel(ax, values_by_group, paper_values, ylabel, title, ylim):
 def _groups(ds, var):
     sym = np.asarray(ds["symmetric"].values, bool)
     v = np.asarray(ds[var].values, dtype=np.float64) * 100.0
-    return [(name, v[sym == flag]) for name, flag in GROUPS]
+    return [(name, v[sym == flag]) for name, flag in DUPLET_KINDS]
 
 
 def _new_ax(ax, size=(4.2, 4.2)):

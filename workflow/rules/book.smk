@@ -9,15 +9,7 @@
 # `book` then builds the HTML with execution off and warnings as errors, from
 # book/ and the executed notebooks in book/_executed/<scale>/ (the defaults of
 # `python -m sbotlab.book build`).
-import importlib.util as _ilu
-import sys as _sys
-
-# book.py's source helpers use only the standard library and yaml; loading the
-# file directly keeps JAX (imported by the sbotlab package) out of DAG parsing.
-_spec = _ilu.spec_from_file_location("_sbotlab_book", "sbotlab/book.py")
-_book = _ilu.module_from_spec(_spec)
-_sys.modules[_spec.name] = _book
-_spec.loader.exec_module(_book)
+from sbotlab import book as _book  # imports no JAX, so DAG parsing stays fast
 
 BOOK_SRC = "book"
 BOOK_PAGES = _book.chapters(BOOK_SRC)  # {page: is_notebook}, in _toc.yml order
