@@ -68,6 +68,7 @@ def test_scale_estimate(e2e_root):
     return estimate.estimate("test", cores=2, root=e2e_root)
 
 
+@pytest.mark.slow
 def test_projected_cpu_time_at_the_test_scale_is_within_30_percent_of_the_measured_jobs(e2e_root, test_scale_estimate):
     """The per-job costs, in CPU time: what a job costs whatever else the machine runs."""
     measured = _benchmark_seconds(e2e_root, "cpu_time")
@@ -77,6 +78,7 @@ def test_projected_cpu_time_at_the_test_scale_is_within_30_percent_of_the_measur
     assert abs(r["job_cpu_seconds"] - measured) <= 0.3 * measured, (r["job_cpu_seconds"], measured)
 
 
+@pytest.mark.slow
 @pytest.mark.xfail(reason="wall time on a shared machine follows the load, which differs between the workflow's run "
                           "and the estimator's samples: measured with other work on both cores, 1,011 s of job wall "
                           "time in benchmarks/test (250 s of CPU) against a projection of 4,471 s made under a "
