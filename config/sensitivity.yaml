@@ -12,6 +12,6 @@ variants:
   strict_grip:
     description: "stricter grip geometry: socket gap 0.5 cm (was 1 cm), impact angle within 5 degrees (was 10)"
     world: {socket_gap: 0.5, impact_max: 0.08726646259971647}
-  sigma_half:
-    description: "mutation offset N(0, 0.5) instead of N(0, 1)"
-    evolution: {mutation_sigma: 0.5}
+  sigma_one:
+    description: "mutation offset N(0, 1) instead of N(0, 0.5) (the default before this study)"
+    evolution: {mutation_sigma: 1.0}

@@ -43,7 +43,7 @@ class EvolutionConfig:
     n_parents: int = paper.N_PARENTS
     copies: int = paper.COPIES
     mutation_rate: float = paper.MUTATION_RATE
-    mutation_sigma: float = 1.0
+    mutation_sigma: float = 0.5  # the sensitivity study's pick; the paper gives no value (book/reconstruction.md)
     theta_n: int = paper.EVOLUTION_THETA_N
     trials_per_duplet: int = paper.EVOLUTION_TRIALS_PER_DUPLET
     noise_scale: float = 1.0

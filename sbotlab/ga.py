@@ -30,7 +30,7 @@ class GAParams:
     n_parents: int = paper.N_PARENTS
     copies: int = paper.COPIES
     mutation_rate: float = paper.MUTATION_RATE
-    mutation_sigma: float = 1.0
+    mutation_sigma: float = 0.5  # the sensitivity study's pick; the paper gives no value (book/reconstruction.md)
     gene_range: float = GENE_RANGE
     n_genes: int = GENOTYPE_LENGTH
 

@@ -6,8 +6,8 @@ The workflow config's ``variants:`` section maps a name to overrides::
       motor_relative:
         description: motor noise Z (1 + U[+-0.1]) instead of Z + U[+-0.1]
         world: {motor_noise_relative: true}
-      sigma_half:
-        evolution: {mutation_sigma: 0.5}
+      sigma_one:
+        evolution: {mutation_sigma: 1.0}
 
 ``world`` holds :class:`sbotlab.world.WorldParams` fields (the engine's
 modelling switches among them); the other sections override the scale's

@@ -149,8 +149,8 @@ def _schema_validate(cfg):
 def test_study_variants_resolve_and_validate():
     out = variants.resolve(_config(STUDY), _schema_validate)
     assert list(out) == list(STUDY)
-    assert out["sigma_half"]["evolution"]["mutation_sigma"] == 0.5
-    assert out["sigma_half"]["evolution"]["runs"] == _config({})["evolution"]["runs"]
+    assert out["sigma_one"]["evolution"]["mutation_sigma"] == 1.0
+    assert out["sigma_one"]["evolution"]["runs"] == _config({})["evolution"]["runs"]
     assert json.loads(variants.world_json(out["quantised"])) == {"camera_levels": 50, "motor_levels": 32}
 
 

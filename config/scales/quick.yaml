@@ -1,7 +1,7 @@
-# Default scale: the whole DAG in under 30 min on 2 cores (24.4 min measured; see README).
-# 2,000 generations: in 10,000-generation runs of seeds 1 and 2 with this code,
-# one first reached F = 100 at generation 1,985, and a seed's evolution does not
-# depend on the run's length, so at least one run here should reach F = 100.
+# Default scale: the whole DAG in under 30 min on 2 cores (see README, Measured performance).
+# 2,000 generations: in the sensitivity study (4 runs x 2,500 generations, mutation
+# sigma 0.5), run 4 first reached F = 100 at generation 440, and a seed's evolution
+# does not depend on the run's length, so at least one run here reaches F = 100.
 evolution:
   runs: 4
   generations: 2000
@@ -9,7 +9,7 @@ evolution:
   n_parents: 5
   copies: 20
   mutation_rate: 0.25
-  mutation_sigma: 1.0
+  mutation_sigma: 0.5
   theta_n: 4
   trials_per_duplet: 4
   noise_scale: 1.0

@@ -6,7 +6,7 @@ evolution:
   n_parents: 5
   copies: 20
   mutation_rate: 0.25
-  mutation_sigma: 1.0
+  mutation_sigma: 0.5
   theta_n: 4
   trials_per_duplet: 4
   noise_scale: 1.0
