@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import textwrap
 
 import numpy as np
 
@@ -9,13 +10,16 @@ from .common import PAGE_WIDTH_IN, PALETTE, SMALL_PT, save_figure, scale_caption
 
 PHASE_COLOURS = {0: PALETTE[7], 1: PALETTE[2], 2: PALETTE[1], 3: PALETTE[3]}
 PHASE_NAMES = {0: "starting", 1: "RA", 2: "gripping", 3: "grip"}
+# Characters per line at SMALL_PT: a figure-wide caption, and a note inside an axes that spans the page.
+# Longer lines would make the figure wider than the page, and fitting it would shrink the axes to nothing.
+CAPTION_CHARS, NOTE_CHARS = 85, 70
 
 
 def _caption(fig, ds, extra=""):
     caption = scale_caption(json.loads(ds.attrs.get("config", "{}")))
     text = "; ".join(t for t in (caption, extra) if t)
     if text:
-        fig.suptitle(text, fontsize=SMALL_PT, color="0.4")
+        fig.suptitle(textwrap.fill(text, CAPTION_CHARS), fontsize=SMALL_PT, color="0.4")
 
 
 def _empty(ax, message):
@@ -238,7 +242,7 @@ def symmetry_figure(ds, path_png):
         notes.append(f"{what}: median {np.median(g):.3f} /s ({len(g)} successful symmetric trials)"
                      if len(g)
                      else f"{what}: no successful symmetric trial qualifies")
-    note = "\n".join(notes)
+    note = "\n".join(textwrap.fill(n, NOTE_CHARS) for n in notes)
     ax.set_title("Symmetry breaking of the hidden states")
     ax.text(0.02, 0.02, note, transform=ax.transAxes, fontsize=SMALL_PT)
     if ax.get_legend_handles_labels()[0]:
