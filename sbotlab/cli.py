@@ -32,7 +32,7 @@ class UsageError(Exception):
 # name -> ("module:function", help), in the order of ``sbotlab --help``.
 COMMANDS = {
     "demo": ("sbotlab.demo:demo_arguments", "run one trial with a random genotype and print its record"),
-    "evolve": ("sbotlab.evolve:evolve_arguments", "run (or resume) one evolutionary run"),
+    "evolve": ("sbotlab.evolve:evolve_arguments", "run (or resume) one evolutionary run, or several as one program"),
     "evolution-combine": ("sbotlab.evolve:combine_arguments", "stack per-run datasets into one"),
     "evolution-figures": ("sbotlab.evolve:figures_arguments", "fitness curves and the run table"),
     "select-chunk": ("sbotlab.analyses.selection:chunk_arguments",

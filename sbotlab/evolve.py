@@ -445,14 +445,11 @@ def _run_cli(args):
                          f"got {len(args.out)}{f' and {len(args.checkpoint)}' if args.checkpoint else ''}")
     outs = [writable_output(o) for o in args.out]
     checkpoints = [writable_output(c) for c in args.checkpoint] if args.checkpoint else [None] * n
-    for out, checkpoint in zip(outs, checkpoints):
-        if checkpoint is not None and out.resolve() == checkpoint.resolve():
-            raise UsageError(f"--out and --checkpoint are the same file ({out}); the checkpoint needs a path of its own")
     settings = {name: getattr(args, name) for name in EvolutionConfig.__dataclass_fields__ if name != "seed"}
     try:
         check_section("evolution", settings)  # the workflow schema's ranges, e.g. theta_n <= 360
         cfgs = [EvolutionConfig(seed=seed, **settings) for seed in args.seed]
-        _check_batch(cfgs, outs, checkpoints)
+        _check_batch(cfgs, outs, checkpoints)  # shared seeds or files, an output that is its own checkpoint
     except ValueError as exc:  # ConfigError is one
         raise UsageError(str(exc)) from exc
     # A checkpoint of another configuration, or an inconsistent one, is a CheckpointError (a DatasetError).
