@@ -39,6 +39,7 @@ include: "workflow/rules/selection.smk"
 include: "workflow/rules/posteval.smk"
 include: "workflow/rules/noise.smk"
 include: "workflow/rules/phases.smk"
+include: "workflow/rules/robot_tests.smk"
 include: "workflow/rules/variants.smk"
 include: "workflow/rules/book.smk"
 

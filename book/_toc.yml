@@ -15,5 +15,6 @@ chapters:
   - file: noise
   - file: sensitivity
   - file: dynamics
+  - file: robot_tests
   - file: performance
   - file: extending

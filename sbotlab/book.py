@@ -558,6 +558,7 @@ CHAPTER_TITLES = {
     "posteval": "Post-evaluation",
     "noise": "Noise and symmetry",
     "dynamics": "Neural dynamics",
+    "robot_tests": "Robot-test protocol (Table 1)",
 }
 
 

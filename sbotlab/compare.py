@@ -413,6 +413,48 @@ def phase_rows(data_dir) -> list[Row]:
     return rows
 
 
+def robot_test_rows(data_dir) -> list[Row]:
+    """The scorecard's rows shown in the chapter on this stage (Table 1 in simulation)."""
+    from .analyses import robot_tests as rt
+
+    ds = _open(Path(data_dir) / "robot_tests.nc", required=("outcome", "success_attempt", "attempt_kind"))
+    table, rec = rt.table(ds), rt.recovery(ds)
+    printed = paper.TABLE1["rows"].values()
+    n_paper = paper.TABLE1["trials_per_test"]
+    first_paper = [r["1st"] / n_paper for r in printed]
+    band = (min(first_paper), max(first_paper))
+    scale = f"{len(table)} conditions × {table[0]['trials']:,} trials"
+    # First-attempt success: every condition's interval must meet the band the four real tests span.
+    verdicts = [rate_verdict(r["1st"], r["trials"], band) for r in table]
+    if any(v.status == NOT_COMPARABLE for v in verdicts):
+        verdict = next(v for v in verdicts if v.status == NOT_COMPARABLE)
+    elif all(v.reproduced for v in verdicts):
+        verdict = Verdict(REPRODUCED)
+    else:
+        off = [r["condition"] for r, v in zip(table, verdicts) if not v.reproduced]
+        verdict = Verdict(NOT_REPRODUCED, f"outside the band: {', '.join(off)}")
+    build = ", ".join(f"{r['condition']} {_pct(r['1st'] / r['trials'])}" for r in table)
+    rows = [Row("robot-test protocol: connected at the first attempt (Table 1)",
+                f"{_pct(band[0])}-{_pct(band[1])} over the four tests", build, scale, verdict, "robot_tests",
+                "robot_tests.html#where-this-build-differs-and-why")]
+    # Recovery: of the trials whose first attempt failed, how many still connected.
+    k, n = sum(r["connected"] for r in rec), sum(r["failed_first"] for r in rec)
+    lo, hi = binomial_ci(k, n)
+    rows.append(Row("robot-test protocol: robots recover from almost all inaccuracies",
+                    "all but one trial connect (read: ≥ 90 % of the trials whose first attempt failed)",
+                    f"{k} of {n}{_ci(lo, hi)}", scale, rate_verdict(k, n, (0.9, 1.0)), "robot_tests",
+                    "robot_tests.html#where-this-build-differs-and-why"))
+    # Connection in (almost) every trial.
+    k = sum(r["trials"] - r["failures"] - r["unresolved"] for r in table)
+    n = sum(r["trials"] for r in table)
+    lo, hi = binomial_ci(k, n)
+    pk, pn = paper.value(paper.REAL_ROBOTS, "successes"), paper.value(paper.REAL_ROBOTS, "trials")
+    rows.append(Row("robot-test protocol: the robots connect in almost every trial",
+                    f"{pk} of {pn} (read: ≥ 95 %)", f"{k} of {n}{_ci(lo, hi)}", scale,
+                    rate_verdict(k, n, (0.95, 1.0)), "robot_tests", "robot_tests.html#where-this-build-differs-and-why"))
+    return rows
+
+
 def scorecard(data_dir) -> list[Row]:
     """The headline claims of the paper, each judged from the datasets in ``data_dir`` (data/<scale>/)."""
     data = Path(data_dir)
@@ -421,5 +463,6 @@ def scorecard(data_dir) -> list[Row]:
     rows += posteval_rows(data)
     rows += noise_rows(data)
     rows += phase_rows(data)
+    rows += robot_test_rows(data)
     rows += selection_rows(data)
     return rows

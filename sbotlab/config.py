@@ -101,6 +101,14 @@ def check(config: dict) -> dict:
     repeated = sorted({v for v in levels if levels.count(v) > 1})
     if repeated:
         problems.append(f"noise.levels repeats {', '.join(map(str, repeated))}: each level must appear once")
+    rt = config.get("robot_tests", {})
+    profiles = rt.get("profiles", {})
+    named = [(f"robot_tests.conditions.{k}.profile", c.get("profile")) for k, c in rt.get("conditions", {}).items()]
+    if "sweep" in rt:
+        named.append(("robot_tests.sweep.profile", rt["sweep"].get("profile")))
+    for where, name in named:
+        if name not in profiles:
+            problems.append(f"{where} names an unknown profile {name!r} (robot_tests.profiles: {', '.join(profiles)})")
     if problems:
         raise ConfigError("invalid config: " + "; ".join(problems))
     return config

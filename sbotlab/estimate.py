@@ -77,9 +77,9 @@ book.show_figure(fig, "a sample figure")
 # Rules whose jobs run the engine, figure rules, and chapters; any other rule is a data job.
 # A variant's rule (variant_<rule>) is costed as <rule>.
 ENGINE_RULES = ("evolve", "evolve_runs", "select_chunk", "posteval", "noise_sweep", "noise_breakdown", "phases",
-                "traces", "snapshots", "pool_roles", "book_engine_speed")
+                "traces", "snapshots", "pool_roles", "robot_tests", "book_engine_speed")
 FIGURE_RULES = ("evolution_figures", "selection_figure", "posteval_figure", "fig3", "trial_gif", "noise_figure",
-                "phases_figures", "variants_figure")
+                "phases_figures", "variants_figure", "robot_tests_figures")
 NOTEBOOK_RULES = ("book_notebook", "book")
 # Rules that Snakemake runs itself, in its own process: no job to start.
 LOCAL_RULES = ("all", "workflow_config")
@@ -125,6 +125,9 @@ def job_trials(rule: str, config: dict, pooled_runs: int, racing_fraction: float
         return len(ns["levels"]) * 4 * int(ns["trials"])  # four noise sources switched per level
     if rule == "phases":
         return int(ph["trials"])
+    if rule == "robot_tests":  # each condition and each sweep strength on Theta_8 x trials_per_duplet
+        rt = config["robot_tests"]
+        return (len(rt["conditions"]) + len(rt["sweep"]["strengths"])) * _pairs(paper.ROBOT_TEST_THETA_N) * int(rt["trials_per_duplet"])
     return 0.0  # recording a handful of trials: start-up and compilation dominate
 
 
@@ -238,7 +241,9 @@ def project(config: dict, jobs: dict, unit: dict, cores: int, pooled_runs: int, 
         per_job = unit[f"{kind}_s"]
         if kind == "engine_job":
             trials = job_trials(rule, config, pooled_runs, racing_fraction)
-            per_job += trials * unit["mean_trial_steps"] * unit["s_per_trial_step"]
+            # The robot-test protocol runs every trial to its time cap (frozen once it ends).
+            steps = config["robot_tests"]["time_cap"] if base_rule(rule) == "robot_tests" else unit["mean_trial_steps"]
+            per_job += trials * steps * unit["s_per_trial_step"]
         rows[rule] = {"jobs": n, "kind": kind, "seconds_per_job": per_job, "job_seconds": n * per_job,
                       "wall_s": max(per_job, n * per_job / cores)}
     return {

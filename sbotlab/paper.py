@@ -24,6 +24,7 @@ POOL_SIZE = 20_000  # ... to 10,000, of the 4 runs that reached F = 100 (read as
 POSTEVAL_THETA_N = 8  # section 6.2: the chosen controller is post-evaluated on Theta_8 ...
 POSTEVAL_TRIALS_PER_DUPLET = 1_000  # ... 1,000 times each duplet
 NOISE_THETA_N = 8  # section 6.2: the noise tests draw their trials from Theta_8
+ROBOT_TEST_THETA_N = 8  # section 6.1: the real-robot tests start from the 36 duplets of Theta_8
 
 # ---------------------------------------------------------------- the results
 
@@ -65,11 +66,48 @@ PHASES = {
 REAL_ROBOTS = {
     "successes": (135, "section 6.1: 135 out of 136 trials"),
     "trials": (136, "section 6.1"),
-    "first_attempt": (
-        {"G25": 28, "G30": 29, "B30": 26, "R30": 21},
-        "Table 1: successful trials at the first gripping attempt (of 36 each)",
-    ),
 }
+
+# Table 1 as printed: successful trials per gripping attempt, the inaccuracies
+# (I1, I2, I3) of the failed attempts before them, and the failures.
+# The percentages are the paper's; trials_per_test is Theta_8's 36 duplets.
+TABLE1 = {
+    "trials_per_test": 36,
+    "rows": {
+        "G25": {"1st": 28, "1st %": 77.78, "2nd": 7, "2nd %": 19.44, "2nd I1": 6, "2nd I2": 1, "2nd I3": 0,
+                "3rd": 1, "3rd %": 2.78, "3rd I1": 2, "3rd I2": 0, "3rd I3": 0, "failures": 0, "failures %": 0.0},
+        "G30": {"1st": 29, "1st %": 80.56, "2nd": 6, "2nd %": 16.67, "2nd I1": 3, "2nd I2": 3, "2nd I3": 0,
+                "3rd": 1, "3rd %": 2.78, "3rd I1": 1, "3rd I2": 1, "3rd I3": 0, "failures": 0, "failures %": 0.0},
+        "B30": {"1st": 26, "1st %": 72.22, "2nd": 5, "2nd %": 13.89, "2nd I1": 3, "2nd I2": 2, "2nd I3": 0,
+                "3rd": 4, "3rd %": 11.11, "3rd I1": 8, "3rd I2": 0, "3rd I3": 0, "failures": 1, "failures %": 2.78},
+        "R30": {"1st": 21, "1st %": 58.33, "2nd": 12, "2nd %": 33.33, "2nd I1": 8, "2nd I2": 0, "2nd I3": 2,
+                "3rd": 4, "3rd %": 11.11, "3rd I1": 7, "3rd I2": 0, "3rd I3": 1, "failures": 0, "failures %": 0.0},
+    },
+    "source": "section 6.1, Table 1",
+}
+
+
+def table1_inconsistencies(table: dict = TABLE1) -> list[str]:
+    """Where Table 1 disagrees with itself or with the text, computed from the printed numbers."""
+    notes = []
+    rows, n = table["rows"], table["trials_per_test"]
+    total = sum(r["1st"] + r["2nd"] + r["3rd"] + r["failures"] for r in rows.values())
+    successes = sum(r["1st"] + r["2nd"] + r["3rd"] for r in rows.values())
+    text_k, text_n = REAL_ROBOTS["successes"][0], REAL_ROBOTS["trials"][0]
+    if (successes, total) != (text_k, text_n):
+        notes.append(f"the text reports {text_k} successes in {text_n} trials; the table's rows add up to "
+                     f"{successes} successes in {total} trials ({len(rows)} tests × {n} duplets = {len(rows) * n})")
+    for name, r in rows.items():
+        k = r["1st"] + r["2nd"] + r["3rd"] + r["failures"]
+        pct = r["1st %"] + r["2nd %"] + r["3rd %"] + r["failures %"]
+        if k != n or abs(pct - 100.0) > 0.05:
+            notes.append(f"the {name} row adds up to {k} trials and {pct:.1f} %, not {n} and 100 %")
+        for attempt, failed_before in (("2nd", 1), ("3rd", 2)):
+            inacc = r[f"{attempt} I1"] + r[f"{attempt} I2"] + r[f"{attempt} I3"]
+            if inacc != failed_before * r[attempt]:
+                notes.append(f"the {name} row's {r[attempt]} successes at the {attempt} attempt had "
+                             f"{failed_before * r[attempt]} failed attempts before them, but list {inacc} inaccuracies")
+    return notes
 
 
 def value(table: dict, key: str):

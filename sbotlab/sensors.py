@@ -55,7 +55,7 @@ def relative(pos, head):
     return jax.lax.optimization_barrier((forward, left, distance, bearing))
 
 
-def camera(distance, bearing, radius, camera_range, dist_noise, angle_noise):
+def camera(distance, bearing, radius, camera_range, dist_noise, angle_noise, distance_gain=1.0, distance_bias=0.0):
     """The 8 normalised camera readings for each robot, shape (2, 8, *batch).
 
     The partner is a blob of angular half-width asin(R / d).  It lights the
@@ -66,9 +66,11 @@ def camera(distance, bearing, radius, camera_range, dist_noise, angle_noise):
     boundary between CAM_1 (front left) and CAM_8 (front right).
 
     The reading is the proximity 1 - d_blob / range of the nearest point of the
-    partner's LED ring (d_blob = d - R, plus distance noise); 0 when unseen.
+    partner's LED ring (d_blob = gain (d - R) + bias, plus distance noise); 0
+    when unseen.  With gain 1 and bias 0 (the nominal camera) the arithmetic is
+    exactly d - R + noise.
     """
-    d_blob = distance - radius + dist_noise
+    d_blob = (distance - radius) * distance_gain + distance_bias + dist_noise
     seen = d_blob <= camera_range
     reading = jnp.where(seen, jnp.clip(1.0 - d_blob / camera_range, 0.0, 1.0), 0.0)
 

@@ -57,6 +57,11 @@ class WorldParams(NamedTuple):
     motor_noise_relative: bool = False  # False: Z + U[+-m]; True: Z * (1 + U[+-m])
     motor_levels: int = 0  # 0: continuous Z(o1), Z(o2); n > 0: rounded to n equal steps of [0, 1]
     camera_levels: int = 0  # 0: continuous camera readings; n > 0: rounded to n equal steps of [0, 1]
+    # Perception profiles of the robot-test protocol (sbotlab/protocol.py); the
+    # defaults are the nominal sensors and leave every result bit unchanged.
+    camera_distance_gain: float = 1.0  # the blob distance d - R is read as gain (d - R) + bias
+    camera_distance_bias: float = 0.0  # cm
+    gs_miss_rate: float = 0.0  # chance per step and robot that GS misses a turret between the claws
 
 
 class State(NamedTuple):
@@ -187,8 +192,30 @@ def motor_commands(w: WorldParams, z, noise):
     return quantise(jnp.clip(z + u * (w.motor_noise * w.noise_scale), 0.0, 1.0), w.motor_levels)
 
 
-def perceive(w: WorldParams, state: State, noise):
-    """The 11 network inputs of both robots, (2, 11, *B), GS, and the relative geometry."""
+# The GS misses draw from counters t + 2**31, apart from the step noise's t.
+GS_MISS_COUNTER = 2**31
+
+
+def gs_misses(w: WorldParams, key, t):
+    """(2, *B) bool: where GS misses this step; drawn only when ``w.gs_miss_rate`` > 0.
+
+    The draw is skipped otherwise (a scalar condition, so no cost in every
+    other trial), which keeps the nominal sensors' results bit for bit.
+    """
+    batch = jnp.shape(t)
+
+    def draw():
+        u = uniform_noise(key, (2,), jnp.asarray(t, jnp.uint32) + np.uint32(GS_MISS_COUNTER))
+        return 0.5 * (u + 1.0) < w.gs_miss_rate
+
+    return jax.lax.cond(w.gs_miss_rate > 0, draw, lambda: jnp.zeros((2,) + batch, bool))
+
+
+def perceive(w: WorldParams, state: State, noise, gs_missed=None):
+    """The 11 network inputs of both robots, (2, 11, *B), GS, and the relative geometry.
+
+    ``gs_missed`` (2, *B) bool, if given, blanks GS where it is True.
+    """
     geometry = sensors.relative(state.pos, state.head)
     forward, left, distance, bearing = geometry
     cam = sensors.camera(
@@ -198,9 +225,13 @@ def perceive(w: WorldParams, state: State, noise):
         w.camera_range,
         noise[:, 0] * (w.dist_noise * w.noise_scale),
         noise[:, 1] * (w.angle_noise * w.noise_scale),
+        w.camera_distance_gain,
+        w.camera_distance_bias,
     )
     cam = quantise(cam, w.camera_levels)
     gs = sensors.optical_barrier(distance - 2.0 * w.radius, bearing, w.gs_range, w.gs_half_angle)
+    if gs_missed is not None:
+        gs = gs & ~gs_missed
     gg = state.gripper == jnp.arange(2).reshape((2,) + (1,) * state.gripper.ndim)
     inputs = jnp.concatenate(
         [state.aperture[:, None], gg[:, None].astype(jnp.float32), cam, gs[:, None].astype(jnp.float32)],
@@ -231,7 +262,7 @@ def step(params: Params, state: State, key):
     """
     w = params.world
     noise = uniform_noise(key, (2, 4), state.t)
-    inputs, gs, before = perceive(w, state, noise)
+    inputs, gs, before = perceive(w, state, noise, gs_misses(w, key, state.t))
     # Barriers keep XLA from fusing (and so recomputing) the network and the
     # move into each of their many consumers.
     y, outputs = jax.lax.optimization_barrier(ctrnn.step(params.net, state.y, inputs, w.dt))

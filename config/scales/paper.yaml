@@ -43,3 +43,9 @@ snapshots:
 # Reconstruction variants (book/sensitivity.md); none by default.  The study set:
 #   snakemake --cores 2 --configfile config/sensitivity.yaml
 variants: {}
+robot_tests:
+  trials_per_duplet: 100   # per Theta_8 duplet and condition, and per sweep strength
+  seed: 6006
+  time_cap: 3000        # steps (10 min): a trial still running then is unresolved
+  lost_steps: 300       # steps (60 s) out of camera range that fail a trial
+  max_attempts: 8       # grip attempts classed per trial

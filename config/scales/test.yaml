@@ -48,3 +48,9 @@ variants:
     description: motor commands and camera readings quantised
     world: {motor_levels: 32, camera_levels: 50}
     evolution: {runs: 1}
+robot_tests:
+  trials_per_duplet: 1   # per Theta_8 duplet and condition, and per sweep strength
+  seed: 6006
+  time_cap: 3000        # steps (10 min): a trial still running then is unresolved
+  lost_steps: 300       # steps (60 s) out of camera range that fail a trial
+  max_attempts: 8       # grip attempts classed per trial

@@ -188,15 +188,16 @@ def plot_snapshots(snap, example="success", config=None):
     return fig
 
 
-def write_gif(snap, path, example="success", step_stride=4, fps=8, dpi=72):
+def write_gif(snap, path, example="success", step_stride=4, fps=8, dpi=72, title=None, missing=None):
     """Animate the trial of kind ``example`` to ``path`` (GIF via PillowWriter), written atomically.
 
-    Without such a trial the GIF is a single frame saying so.
+    ``title`` replaces the first line of the frame's title.  Without such a
+    trial the GIF is a single frame saying so (``missing``, if given, says why).
     """
     path = Path(path)
     tr = _trial(snap, example)
     if tr is None:
-        fig = _message_figure(_missing_text(snap, example) + ".", size=(5, 2.5))
+        fig = _message_figure(textwrap.fill(missing or _missing_text(snap, example) + ".", 50), size=(5, 2.5))
         frames = [0]
         update = lambda i: ()  # noqa: E731
     else:
@@ -208,7 +209,8 @@ def write_gif(snap, path, example="success", step_stride=4, fps=8, dpi=72):
         limits = _limits(tr, T)
         fig, ax = plt.subplots(figsize=(4.5, 4.8))
         kind = "successful" if example == "success" else "failed"
-        head = f"{kind} trial, (alpha, beta) = ({float(tr['alpha']):.0f}, {float(tr['beta']):.0f}) deg"
+        head = f"{kind} trial" if title is None else textwrap.fill(title, 60)
+        head += f", (alpha, beta) = ({float(tr['alpha']):.0f}, {float(tr['beta']):.0f}) deg"
 
         def update(step):
             ax.clear()

@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: sbotlab workflow configuration (a scale file merged with config/config.yaml)
 type: object
 additionalProperties: false
-required: [scale, evolution, selection, posteval, noise, phases, snapshots, pool_roles]
+required: [scale, evolution, selection, posteval, noise, phases, snapshots, pool_roles, robot_tests]
 $defs:
   seed: {type: integer, minimum: 0, maximum: 4294967295}
   theta_n: {type: integer, minimum: 1, maximum: 360}
@@ -37,6 +37,9 @@ $defs:
       motor_noise_relative: {type: boolean, description: "motor noise Z (1 + U[+-m]) instead of Z + U[+-m]"}
       motor_levels: {$ref: "#/$defs/levels"}
       camera_levels: {$ref: "#/$defs/levels"}
+      camera_distance_gain: {type: number, exclusiveMinimum: 0}
+      camera_distance_bias: {type: number}
+      gs_miss_rate: {type: number, minimum: 0, maximum: 1}
 properties:
   scale:
     type: string
@@ -120,6 +123,45 @@ properties:
     required: [top]
     properties:
       top: {$ref: "#/$defs/count", description: "best selection-pool members post-evaluated (on the post-evaluation's trials) for their role ratios"}
+  robot_tests:
+    type: object
+    additionalProperties: false
+    required: [trials_per_duplet, seed, time_cap, lost_steps, max_attempts, conditions, profiles, sweep]
+    properties:
+      trials_per_duplet: {$ref: "#/$defs/count", description: "trials per Theta_8 duplet, per condition and per sweep strength"}
+      seed: {$ref: "#/$defs/seed"}
+      time_cap: {$ref: "#/$defs/count", description: "steps of 0.2 s; a trial still running then is unresolved"}
+      lost_steps: {type: integer, minimum: 0, description: "steps out of camera range that fail a trial; 0: never"}
+      max_attempts: {$ref: "#/$defs/count"}
+      conditions:
+        type: object
+        minProperties: 1
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          required: [distance, profile]
+          properties:
+            distance: {$ref: "#/$defs/length", description: "initial centre distance, cm"}
+            profile: {type: string, description: "a key of robot_tests.profiles"}
+            table1: {type: string, enum: [G25, G30, B30, R30], description: "the row of the paper's Table 1 this condition simulates"}
+      profiles:
+        type: object
+        additionalProperties:
+          type: [object, "null"]
+          additionalProperties: false
+          properties:
+            camera_distance_gain: {type: number, exclusiveMinimum: 0}
+            camera_distance_bias: {type: number, description: cm}
+            camera_range: {$ref: "#/$defs/length"}
+            angle_noise_extra: {type: number, minimum: 0, description: degree}
+            gs_miss_rate: {type: number, minimum: 0, maximum: 1}
+      sweep:
+        type: object
+        additionalProperties: false
+        required: [profile, strengths]
+        properties:
+          profile: {type: string}
+          strengths: {type: array, minItems: 2, items: {type: number, minimum: 0}}
   variants:
     type: object
     description: "reconstruction variants (sbotlab/variants.py): name -> overrides; run into data/<scale>/variants/<name>/"
