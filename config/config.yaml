@@ -14,6 +14,9 @@ robot_tests:
     sim-G30: {distance: 30, profile: nominal, table1: G30}
     sim-B30: {distance: 30, profile: blue, table1: B30}
     sim-R30: {distance: 30, profile: red, table1: R30}
+    # G30 with the collision response of section 6.1's account: after a penalised collision the
+    # robots are moved 6 cm apart instead of only reverting the step (book/reconstruction.md)
+    sim-G30-apart: {distance: 30, profile: nominal, reposition_gap: 6}
   profiles:              # perturbations of the nominal sensors (sbotlab/analyses/robot_tests.py)
     nominal: {}
     blue: {camera_distance_gain: 1.15, camera_range: 42, angle_noise_extra: 1.5, gs_miss_rate: 0.02}

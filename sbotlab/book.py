@@ -679,7 +679,7 @@ def _run_build(args) -> int:
 def _run_digest(args) -> int:
     from .io import digests
 
-    for path, digest in digests(args.datasets).items():
+    for path, digest in digests(args.datasets, args.ignore_attr).items():
         print(f"{digest}  {path}")
     return 0
 
@@ -703,6 +703,8 @@ def build_arguments(p):
 
 def digest_arguments(p):
     p.add_argument("datasets", nargs="+")
+    p.add_argument("--ignore-attr", action="append", default=[], metavar="NAME",
+                   help="leave this dataset attribute out too (repeatable), e.g. config")
     return _run_digest
 
 

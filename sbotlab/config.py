@@ -72,6 +72,15 @@ def resolve(user_config: dict, scales_dir="config/scales") -> dict:
         return merge(yaml.safe_load(fh), user_config)
 
 
+def workflow_config(root=ROOT, overrides: dict | None = None) -> dict:
+    """The config a plain ``snakemake`` in ``root`` resolves: config/config.yaml (with ``overrides`` on top)
+    over its scale's file, checked."""
+    root = Path(root)
+    with open(root / "config" / "config.yaml") as fh:
+        user = yaml.safe_load(fh) or {}
+    return check(resolve(merge(user, overrides or {}), scales_dir=root / "config" / "scales"))
+
+
 def _non_finite(value, path=""):
     """Paths (a.b[2]) of every NaN or infinite number in a nested config."""
     if isinstance(value, dict):

@@ -268,7 +268,7 @@ def estimate(scale: str, cores: int = 2, pooled_runs: int | None = None, racing_
     from . import config as cfg
     from .bench import cpu_model
 
-    config = cfg.resolve({"scale": scale, **(overrides or {})}, scales_dir=Path(root) / "config" / "scales")
+    config = cfg.workflow_config(root, {**(overrides or {}), "scale": scale})
     if pooled_runs is None:
         # the paper pooled the 4 of its 20 runs that reached F = 100
         pooled_runs = min(int(config["evolution"]["runs"]), paper.value(paper.EVOLUTION, "runs_reaching_F100"))

@@ -141,13 +141,15 @@ VOLATILE_ATTRS = (
 )
 
 
-def dataset_digest(path) -> str:
+def dataset_digest(path, ignore_attrs=()) -> str:
     """SHA-256 of a dataset's content: every variable's name, dims, dtype, shape, values and attributes.
 
     The attributes in VOLATILE_ATTRS are left out, so two runs of the same
     workflow on the same inputs give the same digest exactly when their data
-    and every other attribute are bitwise identical.  DatasetError for a
-    missing or unreadable file.
+    and every other attribute are bitwise identical.  ``ignore_attrs`` leaves
+    out more dataset attributes, e.g. ``("config",)`` to compare the data of
+    two builds whose configs differ in an unrelated section.  DatasetError for
+    a missing or unreadable file.
     """
     import hashlib
 
@@ -158,12 +160,12 @@ def dataset_digest(path) -> str:
         raise DatasetError(f"dataset not found: {path}")
     h = hashlib.sha256()
 
-    def attrs(a):
-        return json.dumps({k: v for k, v in a.items() if k not in VOLATILE_ATTRS}, sort_keys=True, default=str)
+    def attrs(a, skip=VOLATILE_ATTRS):
+        return json.dumps({k: v for k, v in a.items() if k not in skip}, sort_keys=True, default=str)
 
     try:
         with xr.open_dataset(path, engine=ENGINE, decode_cf=False, decode_times=False) as ds:
-            h.update(attrs(ds.attrs).encode())
+            h.update(attrs(ds.attrs, (*VOLATILE_ATTRS, *ignore_attrs)).encode())
             for name in sorted(map(str, ds.variables)):
                 var = ds.variables[name]
                 values = np.ascontiguousarray(var.values)
@@ -177,6 +179,6 @@ def dataset_digest(path) -> str:
     return h.hexdigest()
 
 
-def digests(paths) -> dict[str, str]:
-    """{path: dataset_digest(path)} for each path, sorted by path."""
-    return {str(p): dataset_digest(p) for p in sorted(map(str, paths))}
+def digests(paths, ignore_attrs=()) -> dict[str, str]:
+    """{path: dataset_digest(path, ignore_attrs)} for each path, sorted by path."""
+    return {str(p): dataset_digest(p, ignore_attrs) for p in sorted(map(str, paths))}

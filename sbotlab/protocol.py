@@ -67,6 +67,10 @@ class ProtocolRule(NamedTuple):
     attempt_gap: float = 2.0  # cm between the turrets that engages the robots
     release_gap: float = 5.0  # cm between the turrets that ends an engagement
     max_attempts: int = 8
+    # 0: a penalised collision only reverts the step (section 3, as in evolution).  > 0: the robots are
+    # then also moved apart along their centre line to this gap, cm ("re-positioned at a given
+    # distance to each other", section 6.1's account of the simulator).
+    reposition_gap: float = 0.0
 
 
 def check_rule(rule: ProtocolRule) -> ProtocolRule:
@@ -81,7 +85,19 @@ def check_rule(rule: ProtocolRule) -> ProtocolRule:
             raise ValueError(f"ProtocolRule.{name} must be an integer >= 0 (0: no limit), got {v!r}")
     if not (np.isfinite(rule.attempt_gap) and np.isfinite(rule.release_gap) and 0 <= rule.attempt_gap < rule.release_gap):
         raise ValueError(f"ProtocolRule needs 0 <= attempt_gap < release_gap, got {rule.attempt_gap!r}, {rule.release_gap!r}")
+    if not (np.isfinite(rule.reposition_gap) and rule.reposition_gap >= 0):
+        raise ValueError(f"ProtocolRule.reposition_gap must be a number of cm >= 0, got {rule.reposition_gap!r}")
     return rule
+
+
+def reposition(state: world.State, collided, radius, gap) -> world.State:
+    """Where ``collided``, both robots moved apart along their centre line, symmetrically, to ``gap`` cm between the turrets."""
+    mid = 0.5 * (state.pos[0] + state.pos[1])
+    rel = state.pos[1] - state.pos[0]
+    u = rel / jnp.maximum(jnp.sqrt(rel[0] * rel[0] + rel[1] * rel[1]), 1e-6)
+    half = radius + 0.5 * gap
+    apart = jnp.stack([mid - half * u, mid + half * u])
+    return state._replace(pos=jnp.where(collided, apart, state.pos))
 
 
 class Monitor(NamedTuple):
@@ -191,28 +207,34 @@ def rollout(params: world.Params, state: world.State, key, rule: ProtocolRule):
     """Run ``state`` on under the protocol for ``rule.time_cap`` steps (frozen once a trial ends).
 
     ``params.world`` must carry the rule's limits (:func:`protocol_world`).
-    Returns (final state, monitor, headings (steps + 1, robot, *B) in radians,
-    centre distances (steps + 1, *B)); pure, so it serves a batch and a
-    single hand-placed trial alike.
+    Returns (final state, monitor, frames): per step from 0 to the time cap,
+    ``heading`` (steps + 1, robot, *B) in radians, ``distance`` (centre to
+    centre), ``pos``, ``aperture`` and ``collision`` (a penalised collision in
+    the step ending there); pure, so it serves a batch and a single
+    hand-placed trial alike.
     """
     w = params.world
     m = start_monitor(jnp.shape(state.t), rule.max_attempts)
 
-    def trace(s):
-        return sensors.atan2(s.head[:, 1], s.head[:, 0]), world.distance_between(s)
+    def trace(s, collision):
+        return {"heading": sensors.atan2(s.head[:, 1], s.head[:, 0]), "distance": world.distance_between(s),
+                "pos": s.pos, "aperture": s.aperture, "collision": collision}
 
     def body(carry, _):
         s, m = carry
         new, info = world.step(params, s, key)
+        if rule.reposition_gap > 0:
+            new = reposition(new, info.collision, w.radius, rule.reposition_gap)
         new_m = observe(rule, w, m, s, new, info)
         # world.step's own end (grip, collision limit, time cap) is in the monitor's too.
         new = new._replace(done=new_m.done)
+        collision = info.collision & ~m.done
         s, m = evaluate._freeze(m.done, (s, m), (new, new_m))
-        return (s, m), trace(s)
+        return (s, m), trace(s, collision)
 
-    first = trace(state)
-    (final, m), (heading, dist) = jax.lax.scan(body, (state, m), None, length=int(rule.time_cap))
-    return final, m, jnp.concatenate([first[0][None], heading]), jnp.concatenate([first[1][None], dist])
+    first = trace(state, jnp.zeros(jnp.shape(state.t), bool))
+    (final, m), frames = jax.lax.scan(body, (state, m), None, length=int(rule.time_cap))
+    return final, m, jax.tree.map(lambda a, b: jnp.concatenate([a[None], b]), first, frames)
 
 
 @partial(jax.jit, static_argnums=(6,))
@@ -220,13 +242,24 @@ def _run_rows(net, alpha, beta, distance, keys, w, rule: ProtocolRule):
     params = world.Params(net=jax.tree.map(lambda p: p[..., None], net), world=w)
     reset_keys, run_keys = evaluate._split_keys(keys)
     state = world.reset(params, reset_keys, alpha, beta, distance)
-    final, m, heading, dist = rollout(params, state, run_keys, rule)
-    return final.gripper, final.t, final.n_collisions, m, heading, dist
+    final, m, frames = rollout(params, state, run_keys, rule)
+    return final.gripper, final.t, final.n_collisions, m, frames
 
 
 def run(genotype, trials: evaluate.Trials, rule: ProtocolRule = ProtocolRule(), world_overrides=None,
         noise_scale: float = 1.0) -> Result:
     """Run ``trials`` of one genotype under the robot-test rule (module docstring)."""
+    return _run(genotype, trials, rule, world_overrides, noise_scale, frames=False)[0]
+
+
+def run_frames(genotype, trials: evaluate.Trials, rule: ProtocolRule = ProtocolRule(), world_overrides=None,
+               noise_scale: float = 1.0) -> tuple[Result, dict]:
+    """:func:`run`, plus every step's ``pos`` (N, steps + 1, robot, xy), ``heading`` (degree), ``aperture``
+    and ``collision``: for the few trials a figure animates (the same compiled program, so the same bits)."""
+    return _run(genotype, trials, rule, world_overrides, noise_scale, frames=True)
+
+
+def _run(genotype, trials, rule, world_overrides, noise_scale, frames: bool):
     g = ctrnn.validate_genotypes(genotype)
     if g.shape[0] != 1:
         raise ValueError(f"the robot-test protocol runs one genotype at a time, got {g.shape[0]}")
@@ -237,17 +270,25 @@ def run(genotype, trials: evaluate.Trials, rule: ProtocolRule = ProtocolRule(), 
     w_tree = jax.tree.map(lambda x: jnp.asarray(x, jnp.float32), w)
     cols = (np.asarray(trials.alpha, np.float32), np.asarray(trials.beta, np.float32),
             np.asarray(trials.distance, np.float32), np.asarray(trials.key, np.uint32))
-    parts = []
+    parts, frame_parts = [], []
     for start in range(0, len(trials), ROWS_PER_CALL):
         stop = min(start + ROWS_PER_CALL, len(trials))
         # Every call has the same padded size: one compiled program for every trial count.
         res = _run_rows(net, *(evaluate._pad(c[start:stop], ROWS_PER_CALL) for c in cols), w_tree, rule)
-        gripper, t, n_col, m, heading, dist = jax.tree.map(np.asarray, res)
+        gripper, t, n_col, m, fr = jax.tree.map(np.asarray, res)
         n = stop - start
+        # frames are (steps, ..., batch): trial axis first, then steps
+        fr = {k: np.moveaxis(v, -1, 0)[:n] for k, v in fr.items()}
+        heading = np.degrees(fr["heading"]).astype(np.float32)
         outcome = np.where(gripper >= 0, 0, np.where(m.failed, 1, 2)).astype(np.int8)
         parts.append(Result(
             outcome=outcome[:n], gripper=gripper[:n].astype(np.int8), end_step=t[:n], n_collisions=n_col[:n],
             attempts=m.attempts[:n], out_of_range=m.out_of_range[:n], kind=m.kind.T[:n], start=m.start.T[:n],
-            end=m.end.T[:n], heading=np.degrees(np.moveaxis(heading, -1, 0)[:n]).astype(np.float32),
-            distance=np.moveaxis(dist, -1, 0)[:n]))
-    return Result(*(np.concatenate(f) for f in zip(*parts)))
+            end=m.end.T[:n], heading=heading, distance=fr["distance"]))
+        if frames:
+            frame_parts.append({"pos": fr["pos"], "heading": heading,
+                                "aperture": fr["aperture"], "collision": fr["collision"]})
+    result = Result(*(np.concatenate(f) for f in zip(*parts)))
+    if not frames:
+        return result, None
+    return result, {k: np.concatenate([p[k] for p in frame_parts]) for k in frame_parts[0]}

@@ -39,9 +39,10 @@ EXPECTED_FIGURES = {
     "noise": 1,  # Fig. 5
     "dynamics": 4,  # durations, example, activations, symmetry
     "sensitivity": 1,  # symmetric noise curves of all variants
+    "robot_tests": 2,  # attempts beside Table 1, the profile sweep (and a GIF per recovery found)
 }
 # Chapters that reproduce a paper result carry the comparison table.
-RESULT_CHAPTERS = ("evolution", "selection", "posteval", "noise", "dynamics")
+RESULT_CHAPTERS = ("evolution", "selection", "posteval", "noise", "dynamics", "robot_tests")
 # Chapters that exist whatever stages have landed.
 CORE_CHAPTERS = ("overview", "model", "reconstruction", "evolution", "performance", "extending")
 
@@ -153,6 +154,9 @@ def test_dataset_digest_ignores_provenance_time_but_not_data(tmp_path):
     assert book.dataset_digest(a) == book.dataset_digest(b)
     assert book.dataset_digest(a) != book.dataset_digest(c)
     assert book.dataset_digest(a) != book.dataset_digest(d)
+    # ignoring the config compares the data alone: same data, another config; but never another value
+    assert io.dataset_digest(a, ignore_attrs=("config",)) == io.dataset_digest(d, ignore_attrs=("config",))
+    assert io.dataset_digest(a, ignore_attrs=("config",)) != io.dataset_digest(c, ignore_attrs=("config",))
 
 
 def test_benchmark_table_collects_nested_tsvs(tmp_path):
@@ -372,8 +376,8 @@ def test_scorecard_page_shows_the_verdicts_computed_from_the_datasets(e2e_root):
     assert table, "scorecard.html lacks the scorecard table"
     shown = re.findall(r'<span class="sbotlab-verdict [\w-]+">([^<]+)</span>', table.group(0))
     expected = [r.verdict.status for r in compare.scorecard(e2e_root / "data" / "test")]
-    assert shown == expected and len(shown) == 10
-    for chapter in ("evolution", "posteval", "noise", "dynamics", "selection"):
+    assert shown == expected and len(shown) == 13
+    for chapter in ("evolution", "posteval", "noise", "dynamics", "robot_tests", "selection"):
         assert f'href="{chapter}.html"' in table.group(0)
     for name in RESULT_CHAPTERS:
         page = (_html(e2e_root) / f"{name}.html").read_text()

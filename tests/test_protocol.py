@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from placed import placed_state
-from sbotlab import evaluate, orientations, protocol, world
+from sbotlab import ctrnn, evaluate, orientations, protocol, world
 from test_world import constant, gripper_controller
 
 KIND = {k: i for i, k in enumerate(protocol.ATTEMPT_KINDS)}
@@ -124,7 +124,8 @@ def test_separation_without_an_event_is_no_attempt():
 
 @pytest.fixture(scope="module")
 def genotypes():
-    return np.random.default_rng(3).uniform(-4, 4, (3, 263))
+    """A hand-built controller that grips from some starts, and two random ones."""
+    return np.vstack([ctrnn.encode(gripper_controller()), np.random.default_rng(3).uniform(-4, 4, (2, 263))])
 
 
 @pytest.fixture(scope="module")
@@ -136,6 +137,7 @@ def test_section5_limits_give_the_section5_outcomes(genotypes, trials):
     """Time cap 250 and 20 collisions: the same outcome as the evolution's rule, trial for trial."""
     rule = protocol.ProtocolRule(time_cap=250, collision_limit=20, lost_steps=0)
     ref = evaluate.run_trials(genotypes, trials)
+    assert (ref["gripper"] >= 0).any() and (ref["n_collisions"] > 0).any(), "the comparison must cover grips and collisions"
     for i, g in enumerate(genotypes):
         res = protocol.run(g, trials, rule)
         np.testing.assert_array_equal(res.gripper, ref["gripper"][i])
@@ -205,3 +207,26 @@ def test_nominal_camera_gain_and_bias_change_no_bit():
     np.testing.assert_array_equal(outs[0], outs[1])
     cam = slice(2, 10)
     assert outs[2][:, cam].sum() < outs[0][:, cam].sum(), "a gain above 1 reads the partner farther away"
+
+
+def test_repositioning_after_a_collision_ends_the_attempt():
+    # The face-to-face push of the I2 test, but each penalised collision moves the robots 6 cm apart.
+    s = placed_state([-6.1, 0.0], 0.0, [6.1, 0.0], 180.0)
+    final, m = rollout(constant(1.0, 1.0), s, protocol.ProtocolRule(time_cap=60, reposition_gap=6.0))
+    assert m.attempts >= 3, "every collision separates the robots, so each approach is an attempt of its own"
+    assert m.attempts == final.n_collisions or m.attempts == final.n_collisions + 1
+    assert (m.kind[: min(int(m.attempts), 8)] == KIND["I2"]).all()
+    gap = np.hypot(*(final.pos[1] - final.pos[0])) - 2 * world.WorldParams().radius
+    assert gap <= 6.0 + 1e-4
+
+
+def test_run_frames_are_the_run_s_trials_step_by_step(genotypes, trials):
+    rule = protocol.ProtocolRule(time_cap=300)
+    res = protocol.run(genotypes[0], trials.subset([0, 7]), rule)
+    again, frames = protocol.run_frames(genotypes[0], trials.subset([0, 7]), rule)
+    for name in protocol.Result._fields:
+        np.testing.assert_array_equal(getattr(again, name), getattr(res, name), err_msg=name)
+    assert frames["pos"].shape == (2, 301, 2, 2) and frames["aperture"].shape == (2, 301, 2)
+    d = np.hypot(*np.moveaxis(frames["pos"][:, :, 1] - frames["pos"][:, :, 0], -1, 0))
+    np.testing.assert_allclose(d, res.distance, rtol=1e-6)
+    assert frames["collision"].sum(axis=1).tolist() == res.n_collisions.tolist()

@@ -3,7 +3,6 @@ the config checks, and Table 1 as printed."""
 import numpy as np
 import pytest
 import xarray as xr
-import yaml
 
 from sbotlab import compare, config, paper, protocol, world
 from sbotlab.analyses import robot_tests as rt
@@ -43,17 +42,15 @@ def test_bad_profiles_fail_loudly(profile, strength, message):
 
 def _section(**changes):
     """The test scale's robot_tests section as the workflow resolves it (config/config.yaml over the scale file)."""
-    with open(config.ROOT / "config" / "config.yaml") as fh:
-        user = yaml.safe_load(fh)
-    cfg = config.resolve({**user, "scale": "test"}, scales_dir=config.ROOT / "config" / "scales")
-    return config.merge(cfg["robot_tests"], changes)
+    return config.merge(config.workflow_config(overrides={"scale": "test"})["robot_tests"], changes)
 
 
 def test_the_shipped_config_names_known_profiles():
     cfg = _section()
     config.check_section("robot_tests", cfg)
     config.check({"robot_tests": cfg})
-    assert set(cfg["conditions"]) == {"sim-G25", "sim-G30", "sim-B30", "sim-R30"}
+    simulated = {c["table1"] for c in cfg["conditions"].values() if "table1" in c}
+    assert simulated == set(paper.TABLE1["rows"]), "every row of Table 1 has its simulated condition"
 
 
 def test_an_unknown_profile_stops_the_workflow_before_any_job():
@@ -162,3 +159,44 @@ def test_table1_inconsistencies_are_computed_from_the_printed_numbers():
     assert any("R30 row adds up to 37 trials and 102.8 %" in n for n in notes)
     fixed = {"trials_per_test": 36, "rows": {"X": dict(paper.TABLE1["rows"]["G25"])}}
     assert not any("X" in n for n in paper.table1_inconsistencies(fixed))
+
+
+# ------------------------------------------------------------------ the stage at the test scale
+
+
+@pytest.mark.slow
+def test_stage_writes_the_dataset_and_the_chapter_shows_it(e2e_root):
+    import re
+
+    from sbotlab import io
+    from conftest import assert_figure
+
+    ds = io.open_dataset(e2e_root / "data/test/robot_tests.nc")
+    cfg = io.dataset_config(ds)["robot_tests"]
+    assert list(ds.condition.values)[:4] == ["sim-G25", "sim-G30", "sim-B30", "sim-R30"], "Table 1's row order"
+    expected = {"duplet": 36, "repeat": cfg["trials_per_duplet"], "attempt": cfg["max_attempts"],
+                "strength": len(cfg["sweep"]["strengths"])}
+    assert {k: ds.sizes[k] for k in expected} == expected
+    for name in ("outcome", "attempt_kind", "ra_before"):
+        assert {"flag_values", "flag_meanings"} <= set(ds[name].attrs), name
+    for name in ("time_to_connection", "time_out_of_range", "attempts", "n_collisions"):
+        assert "units" in ds[name].attrs and "long_name" in ds[name].attrs, name
+    assert {"git_commit", "config", "seed"} <= set(ds.attrs)
+    # a trial's record agrees with itself
+    success = ds.outcome.values == OUTCOME["success"]
+    assert ((ds.success_attempt.values > 0) == success).all()
+    assert np.isfinite(ds.time_to_connection.values[success]).all()
+    assert np.isnan(ds.time_to_connection.values[~success]).all()
+    assert (ds.end_step.values <= cfg["time_cap"]).all()
+    for f in ("robot_tests_attempts.png", "robot_tests_sweep.png", "robot_tests_attempts.pdf"):
+        assert_figure(e2e_root / "figures/test" / f)
+    for f in ("robot_tests_recovery_I1.gif", "robot_tests_recovery_I2.gif"):
+        assert (e2e_root / "figures/test" / f).read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+    # the chapter's simulated Table 1 holds the dataset's counts
+    page = (e2e_root / "book/_build/test/html/robot_tests.html").read_text()
+    text = re.sub(r"<[^>]+>", " ", page).replace("\u2019", "'")  # Sphinx's typographic apostrophes
+    for row in rt.table(ds):
+        n = row["trials"]
+        assert f"{row['1st']} ({100 * row['1st'] / n:.1f} %)" in text, row["condition"]
+    for note in paper.table1_inconsistencies():
+        assert note.split(";")[0][:40] in text

@@ -204,8 +204,9 @@ def robot_tests(genotype, cfg: dict, seed: int) -> xr.Dataset:
         cond = cfg["conditions"][name]
         trials = condition_trials(seed, i, cond["distance"], n_rep)
         world = profile_world(cfg["profiles"][cond["profile"]] or {})
-        res = protocol.run(genotype, trials, rule, world)
-        results[name] = (trials, world, res)
+        cond_rule = rule._replace(reposition_gap=float(cond.get("reposition_gap", 0.0)))
+        res = protocol.run(genotype, trials, cond_rule, world)
+        results[name] = (trials, cond_rule, world, res)
         per_cond.append(trial_measures(res, dt, len(duplets)))
     data = {k: np.stack([c[k] for c in per_cond]) for k in per_cond[0]}
 
@@ -234,6 +235,10 @@ def robot_tests(genotype, cfg: dict, seed: int) -> xr.Dataset:
                                   {"long_name": "perception profile"}),
             "condition_table1": ("condition", [cfg["conditions"][n].get("table1", "") for n in names],
                                  {"long_name": "the row of the paper's Table 1 the condition simulates ('' if none)"}),
+            "condition_reposition_gap": ("condition", [float(cfg["conditions"][n].get("reposition_gap", 0.0))
+                                                       for n in names],
+                                         {"units": "cm", "long_name": "gap the robots are moved apart to after a "
+                                                                      "penalised collision (0: the step is only reverted)"}),
             "duplet": ("duplet", np.arange(len(duplets))),
             "alpha": ("duplet", np.degrees(duplets[:, 0]), {"units": "degree", "long_name": "orientation of s-bot L"}),
             "beta": ("duplet", np.degrees(duplets[:, 1]), {"units": "degree", "long_name": "orientation of s-bot R"}),
@@ -281,18 +286,16 @@ def example_traces(genotype, ds: xr.Dataset, results: dict) -> xr.Dataset:
         if p is None:
             continue
         c, d, r = p
-        trials, world, res = results[str(ds.condition.values[c])]
+        trials, rule, world, res = results[str(ds.condition.values[c])]
         row = d * ds.sizes["repeat"] + r
         end = int(res.end_step[row])
-        rec = evaluate.record(genotype, trials.subset([row]), world_overrides={
-            **world, "max_steps": end, "max_collisions": protocol.NO_COLLISION_LIMIT})
-        if int(rec.end_step.values[0]) != end or int(rec.gripper.values[0]) != int(res.gripper[row]):
-            raise RuntimeError(f"the recording of the {kind} example disagrees with the protocol run "
-                               f"(end {int(rec.end_step.values[0])} vs {end})")
-        pos[e, : end + 1] = rec.pos.values[0]
-        heading[e, : end + 1] = rec.heading.values[0]
-        aperture[e, : end + 1] = rec.aperture.values[0]
-        collision[e, : end + 1] = rec.collision.values[0]
+        again, frames = protocol.run_frames(genotype, trials.subset([row]), rule, world)
+        if int(again.end_step[0]) != end or int(again.gripper[0]) != int(res.gripper[row]):
+            raise RuntimeError(f"the {kind} example ran differently alone (end {int(again.end_step[0])} vs {end})")
+        pos[e, : end + 1] = frames["pos"][0, : end + 1]
+        heading[e, : end + 1] = frames["heading"][0, : end + 1]
+        aperture[e, : end + 1] = frames["aperture"][0, : end + 1]
+        collision[e, : end + 1] = frames["collision"][0, : end + 1]
         for k, v in zip(meta, (c, d, r, int(res.gripper[row]), end)):
             meta[k][e] = v
     return xr.Dataset(
@@ -452,7 +455,7 @@ def run_figures(args):
         print(f"wrote {path}")
     for kind, path in (("I1", args.gif_i1), ("I2", args.gif_i2)):
         snap = as_snapshots(ds, kind)
-        title = f"{kind} recovery: the first attempt fails ({kind}), the robots connect later"
+        title = f"{kind} recovery"
         stride = gif_stride(int(snap.end_step.values[0])) if snap.sizes.get("trial") else 4
         missing = f"No trial of this controller failed its first attempt as {kind} and then connected."
         print(f"wrote {write_gif(snap, path, example=kind, title=title, missing=missing, step_stride=stride)}")

@@ -28,12 +28,14 @@ def plot_attempts(ds, config=None):
     printed, n_p = paper.TABLE1["rows"], paper.TABLE1["trials_per_test"]
     fig, ax = plt.subplots(figsize=(PAGE_WIDTH_IN, 4.2), constrained_layout=True)
     labels, bars = [], []
-    for row, test in zip(rt.table(ds), ds.condition_table1.values):
+    sim = rt.table(ds)
+    sim_n = sim[0]["trials"]
+    for row, test in zip(sim, ds.condition_table1.values):
         p = printed.get(str(test))
         if p is not None:
             labels.append(f"paper\n{test}")
             bars.append([p["1st"] / n_p, p["2nd"] / n_p, p["3rd"] / n_p, 0.0, p["failures"] / n_p, 0.0])
-        labels.append(f"{row['condition']}\n(n = {row['trials']})")
+        labels.append("\n".join(row["condition"].split("-")))  # sim-G30-apart -> three short lines
         bars.append(_shares(row))
     bars = np.asarray(bars, float)
     x = np.arange(len(labels))
@@ -47,7 +49,8 @@ def plot_attempts(ds, config=None):
     ax.set_ylim(0, 105)
     ax.legend(title="connected at attempt", fontsize=SMALL_PT, title_fontsize=SMALL_PT, ncol=1,
               loc="upper left", bbox_to_anchor=(1.01, 1.0), framealpha=0.9)
-    ax.set_title("Attempts to connect: Table 1 (paper, real s-bots) and the simulated protocol")
+    ax.set_title(f"Attempts to connect: Table 1 (real s-bots, {n_p} trials per test) and the simulated\n"
+                 f"protocol ({sim_n} trials per condition)", fontsize=SMALL_PT + 1)
     cap = scale_caption(config or {})
     if cap:
         fig.text(0.01, -0.02, cap, fontsize=SMALL_PT, color="0.3", va="top")

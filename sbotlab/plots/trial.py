@@ -207,7 +207,8 @@ def write_gif(snap, path, example="success", step_stride=4, fps=8, dpi=72, title
             frames.append(T)
         frames += [T] * int(fps)  # hold the last frame for a second (repeats are cheap to draw)
         limits = _limits(tr, T)
-        fig, ax = plt.subplots(figsize=(4.5, 4.8))
+        fig, ax = plt.subplots(figsize=(4.5, 5.2))
+        fig.subplots_adjust(top=0.76, bottom=0.1)  # room for the four-line title
         kind = "successful" if example == "success" else "failed"
         head = f"{kind} trial" if title is None else textwrap.fill(title, 60)
         head += f", (alpha, beta) = ({float(tr['alpha']):.0f}, {float(tr['beta']):.0f}) deg"

@@ -144,6 +144,7 @@ properties:
             distance: {$ref: "#/$defs/length", description: "initial centre distance, cm"}
             profile: {type: string, description: "a key of robot_tests.profiles"}
             table1: {type: string, enum: [G25, G30, B30, R30], description: "the row of the paper's Table 1 this condition simulates"}
+            reposition_gap: {type: number, minimum: 0, description: "cm; > 0: after a penalised collision the robots are moved apart to this gap"}
       profiles:
         type: object
         additionalProperties:
