@@ -418,6 +418,9 @@ def robot_test_rows(data_dir) -> list[Row]:
     from .analyses import robot_tests as rt
 
     ds = _open(Path(data_dir) / "robot_tests.nc", required=("outcome", "success_attempt", "attempt_kind"))
+    # Only the conditions that simulate a row of Table 1 are judged against it.
+    if "condition_table1" in ds.coords:
+        ds = ds.isel(condition=np.flatnonzero(ds.condition_table1.values != ""))
     table, rec = rt.table(ds), rt.recovery(ds)
     printed = paper.TABLE1["rows"].values()
     n_paper = paper.TABLE1["trials_per_test"]

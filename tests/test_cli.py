@@ -30,8 +30,8 @@ def test_the_commands_are_the_documented_ones():
     assert list(cli.COMMANDS) == [
         "demo", "evolve", "evolution-combine", "evolution-figures", "select-chunk", "select-merge", "posteval",
         "snapshots", "noise-sweep", "noise-breakdown", "noise-figure", "traces", "phases", "phases-figures",
-        "pool-roles", "variants-summary", "variants-figure", "figure", "book-execute", "book-build", "digest",
-        "estimate",
+        "robot-tests", "robot-tests-figures", "pool-roles", "variants-summary", "variants-figure", "figure",
+        "book-execute", "book-build", "digest", "estimate",
     ]
 
 

@@ -170,7 +170,30 @@ def _datasets(tmp_path, asym_successes=95, ra_skips=10):
                       "chosen_success_rate": ((), 0.96)},
                      attrs={"n_trials": 36_000, "pool_size": 20_000})
     _write(sel, tmp_path / "selection.nc")
+    _write(_robot_tests(), tmp_path / "robot_tests.nc")
     return tmp_path
+
+
+def _robot_tests(first=252, recovered=105):
+    """Table 1's four conditions x 36 duplets x 10 trials: ``first`` connect at attempt 1, ``recovered`` after
+    an I1 at attempt 2, the rest lose each other."""
+    from sbotlab import protocol
+
+    n = 360
+    kind = np.zeros((4, n, 8), np.int8)
+    kind[:, :first, 0] = protocol.ATTEMPT_KINDS.index("success")
+    kind[:, first:, 0] = protocol.ATTEMPT_KINDS.index("I1")
+    kind[:, first:first + recovered, 1] = protocol.ATTEMPT_KINDS.index("success")
+    outcome = np.full((4, n), protocol.OUTCOMES.index("failure"), np.int8)
+    outcome[:, :first + recovered] = protocol.OUTCOMES.index("success")
+    attempt = np.zeros((4, n), np.int16)
+    attempt[:, :first], attempt[:, first:first + recovered] = 1, 2
+    shape = lambda a: a.reshape((4, 36, 10) + a.shape[2:])  # noqa: E731
+    d3, d4 = ("condition", "duplet", "repeat"), ("condition", "duplet", "repeat", "attempt")
+    return xr.Dataset({"outcome": (d3, shape(outcome)), "success_attempt": (d3, shape(attempt)),
+                       "attempt_kind": (d4, shape(kind)), "ra_before": (d4, np.ones_like(shape(kind)))},
+                      coords={"condition": ["sim-G25", "sim-G30", "sim-B30", "sim-R30"],
+                              "condition_table1": ("condition", ["G25", "G30", "B30", "R30"])})
 
 
 def _verdicts(data_dir):
@@ -179,8 +202,8 @@ def _verdicts(data_dir):
 
 def test_scorecard_has_one_row_per_headline_claim(tmp_path):
     rows = compare.scorecard(_datasets(tmp_path))
-    assert len(rows) == 10
-    assert {r.chapter for r in rows} == {"evolution", "posteval", "noise", "dynamics", "selection"}
+    assert len(rows) == 13
+    assert {r.chapter for r in rows} == {"evolution", "posteval", "noise", "dynamics", "robot_tests", "selection"}
     verdicts = {r.claim: r.verdict.status for r in rows}
     assert set(verdicts.values()) == {REPRODUCED}, verdicts
     assert all(r.paper and r.build and r.scale for r in rows)
@@ -215,6 +238,20 @@ def test_symmetric_plus_one_must_be_flat_beside_the_asymmetric_line(tmp_path):
     _write(ns, data / "noise_sweep.nc")
     row = {r.claim: r for r in compare.scorecard(data)}[claim]
     assert row.verdict.status == NOT_REPRODUCED and "below the asymmetric line" in row.verdict.reason
+
+
+def test_robot_test_rows_flip_at_the_band_edges(tmp_path):
+    first = "robot-test protocol: connected at the first attempt (Table 1)"
+    recover = "robot-test protocol: robots recover from almost all inaccuracies"
+    for name, ds, verdicts in (
+        ("a", _robot_tests(first=252), {first: REPRODUCED, recover: REPRODUCED}),
+        ("b", _robot_tests(first=340, recovered=20), {first: NOT_REPRODUCED, recover: REPRODUCED}),
+        ("c", _robot_tests(first=252, recovered=80), {first: REPRODUCED, recover: NOT_REPRODUCED}),
+    ):
+        (tmp_path / name).mkdir()
+        _write(ds, tmp_path / name / "robot_tests.nc")
+        got = {r.claim: r.verdict.status for r in compare.robot_test_rows(tmp_path / name)}
+        assert {k: got[k] for k in verdicts} == verdicts, name
 
 
 def test_scorecard_reads_the_datasets_not_constants(tmp_path):

@@ -13,12 +13,16 @@ KIND = {k: i for i, k in enumerate(protocol.ATTEMPT_KINDS)}
 OUTCOME = {k: i for i, k in enumerate(protocol.OUTCOMES)}
 
 
-def rollout(controller, state, rule, noise_scale=0.0, **overrides):
+# One compiled rollout per rule: the hand-placed trials share HAND (400 steps, the default limits).
+_rollout = jax.jit(protocol.rollout, static_argnums=(3,))
+HAND = protocol.ProtocolRule(time_cap=400)
+
+
+def rollout(controller, state, rule=HAND, noise_scale=0.0, **overrides):
     """One hand-placed trial under ``rule``: (final state, monitor) as NumPy."""
     w = protocol.protocol_world(rule, overrides, noise_scale)
     w = jax.tree.map(lambda x: jnp.asarray(x, jnp.float32), w)
-    fn = jax.jit(lambda p, s, k: protocol.rollout(p, s, k, rule)[:2])
-    final, m = fn(world.Params(net=controller, world=w), state, jnp.zeros(2, jnp.uint32))
+    final, m, _ = _rollout(world.Params(net=controller, world=w), state, jnp.zeros(2, jnp.uint32), rule)
     return jax.tree.map(np.asarray, final), jax.tree.map(np.asarray, m)
 
 
@@ -28,25 +32,25 @@ def rollout(controller, state, rule, noise_scale=0.0, **overrides):
 def test_gripper_to_gripper_collision_is_I2():
     # Face to face, 0.3 cm apart, both driving at full speed with open grippers: each gripper meets the other.
     s = placed_state([-6.1, 0.0], 0.0, [6.1, 0.0], 180.0)
-    final, m = rollout(constant(1.0, 1.0), s, protocol.ProtocolRule(time_cap=30))
+    final, m = rollout(constant(1.0, 1.0), s)
     assert final.n_collisions > 0 and final.gripper == -1
     assert m.attempts == 1, "pushing against each other is one attempt, however many collisions it holds"
     assert m.kind[0] == KIND["I2"] and (m.kind[1:] == KIND["none"]).all()
-    assert m.start[0] == 1 and m.end[0] == 30
-    assert not m.failed and final.t == 30  # unresolved at the time cap
+    assert m.start[0] == 1 and m.end[0] == HAND.time_cap
+    assert not m.failed and final.t == HAND.time_cap  # unresolved at the time cap
 
 
 def test_turret_hit_off_the_socket_is_I1():
     # L drives at R's side 20 degrees off R's centre (beyond the accepted 10); R's gripper faces away from L.
     s = placed_state([0.0, -12.0], 110.0, [0.0, 0.0], 0.0)
-    final, m = rollout(constant(1.0, 1.0), s, protocol.ProtocolRule(time_cap=20))
+    final, m = rollout(constant(1.0, 1.0), s)
     assert final.n_collisions > 0
     assert m.attempts >= 1 and m.kind[0] == KIND["I1"]
 
 
 def test_hand_driven_grip_is_a_success_at_the_first_attempt():
     s = placed_state([-15.0, 0.0], 0.0, [15.0, 0.0], 0.0)  # L heads at R's back
-    final, m = rollout(gripper_controller(), s, protocol.ProtocolRule(time_cap=200))
+    final, m = rollout(gripper_controller(), s)
     assert final.gripper == 0
     assert m.attempts == 1 and m.kind[0] == KIND["success"] and m.end[0] == final.t
     assert m.start[0] <= m.end[0]
@@ -54,15 +58,15 @@ def test_hand_driven_grip_is_a_success_at_the_first_attempt():
 
 def test_partners_apart_for_300_steps_fail_the_trial():
     s = placed_state([-40.0, 0.0], 0.0, [40.0, 0.0], 0.0)  # 80 cm apart: beyond the 50 cm camera range
-    final, m = rollout(constant(0.5, 0.5), s, protocol.ProtocolRule(time_cap=1000, lost_steps=300))
-    assert m.failed and final.t == 300 and m.out_of_range == 300
+    final, m = rollout(constant(0.5, 0.5), s)
+    assert HAND.lost_steps == 300 and m.failed and final.t == 300 and m.out_of_range == 300
     final, m = rollout(constant(0.5, 0.5), s, protocol.ProtocolRule(time_cap=400, lost_steps=0))
     assert not m.failed and final.t == 400, "lost_steps 0 never fails a trial"
 
 
 def test_lost_count_restarts_when_the_partner_is_seen_again():
     s = placed_state([-40.0, 0.0], 0.0, [40.0, 0.0], 180.0)  # R drives towards L at 0.64 cm per step
-    final, m = rollout(constant(1.0, 1.0, grip=0.5), s, protocol.ProtocolRule(time_cap=120, lost_steps=300))
+    final, m = rollout(constant(1.0, 1.0, grip=0.5), s)
     assert m.out_of_range > 0 and m.lost == 0 and not m.failed
 
 
@@ -212,7 +216,7 @@ def test_nominal_camera_gain_and_bias_change_no_bit():
 def test_repositioning_after_a_collision_ends_the_attempt():
     # The face-to-face push of the I2 test, but each penalised collision moves the robots 6 cm apart.
     s = placed_state([-6.1, 0.0], 0.0, [6.1, 0.0], 180.0)
-    final, m = rollout(constant(1.0, 1.0), s, protocol.ProtocolRule(time_cap=60, reposition_gap=6.0))
+    final, m = rollout(constant(1.0, 1.0), s, HAND._replace(reposition_gap=6.0))
     assert m.attempts >= 3, "every collision separates the robots, so each approach is an attempt of its own"
     assert m.attempts == final.n_collisions or m.attempts == final.n_collisions + 1
     assert (m.kind[: min(int(m.attempts), 8)] == KIND["I2"]).all()
@@ -221,12 +225,12 @@ def test_repositioning_after_a_collision_ends_the_attempt():
 
 
 def test_run_frames_are_the_run_s_trials_step_by_step(genotypes, trials):
-    rule = protocol.ProtocolRule(time_cap=300)
+    rule = protocol.ProtocolRule(time_cap=600)
     res = protocol.run(genotypes[0], trials.subset([0, 7]), rule)
     again, frames = protocol.run_frames(genotypes[0], trials.subset([0, 7]), rule)
     for name in protocol.Result._fields:
         np.testing.assert_array_equal(getattr(again, name), getattr(res, name), err_msg=name)
-    assert frames["pos"].shape == (2, 301, 2, 2) and frames["aperture"].shape == (2, 301, 2)
+    assert frames["pos"].shape == (2, 601, 2, 2) and frames["aperture"].shape == (2, 601, 2)
     d = np.hypot(*np.moveaxis(frames["pos"][:, :, 1] - frames["pos"][:, :, 0], -1, 0))
     np.testing.assert_allclose(d, res.distance, rtol=1e-6)
     assert frames["collision"].sum(axis=1).tolist() == res.n_collisions.tolist()

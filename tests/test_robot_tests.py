@@ -148,6 +148,11 @@ def test_scorecard_rows_judge_the_tables(tmp_path):
     assert first.verdict.status == compare.REPRODUCED  # 67 % in both conditions, inside 58-81 %
     assert "20 of 30" in recovered.build and recovered.verdict.status == compare.NOT_REPRODUCED
     assert "100 of 120" in connected.build and connected.verdict.status == compare.NOT_REPRODUCED
+    # a condition that simulates no row of Table 1 is not judged against it
+    io.write_dataset(big.assign_coords(condition_table1=("condition", ["G25", ""])), tmp_path / "robot_tests.nc")
+    first, recovered, connected = compare.robot_test_rows(tmp_path)
+    assert "20 of 20" in recovered.build and recovered.verdict.status == compare.REPRODUCED
+    assert "60 of 60" in connected.build
 
 
 # ------------------------------------------------------------------ Table 1 as printed
