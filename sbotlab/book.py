@@ -286,17 +286,15 @@ def rerun_posteval_sample(posteval_path, selection_path, n_trials: int = 48) -> 
     """
     import numpy as np
 
-    from . import evaluate, orientations
-    from .analyses.posteval import chosen_genotype
-    from .io import open_dataset
+    from . import contracts, evaluate, orientations
 
-    pe = open_dataset(posteval_path, required=("fitness", "end_step", "gripper"))
-    sel = open_dataset(selection_path, required=("chosen_genotype",))
+    pe = contracts.load_posteval(posteval_path)
+    sel = contracts.load_selection(selection_path)
     a = pe.attrs
     trials = evaluate.make_trials(int(a["seed"]), orientations.duplets(int(a["theta_n"])), int(a["trials_per_duplet"]))
     idx = np.unique(np.linspace(0, len(trials) - 1, min(int(n_trials), len(trials))).astype(int))
     sub = trials.subset(idx)
-    res = evaluate.evaluate(chosen_genotype(sel), sub, noise_scale=float(a.get("noise_scale", 1.0)),
+    res = evaluate.evaluate(contracts.chosen_genotype(sel, selection_path), sub, noise_scale=float(a.get("noise_scale", 1.0)),
                             world_overrides={"max_collisions": int(a["max_collisions"])}).isel(genotype=0)
     stored_f = pe.fitness.values[sub.duplet, sub.repeat]
     same = (
@@ -377,10 +375,10 @@ class Context:
         return self.root / "benchmarks" / self.scale
 
     def open(self, name, required=()):
-        """Open ``data/<scale>/<name>`` with :func:`sbotlab.io.open_dataset` (loud on missing files)."""
-        from . import io
+        """Open ``data/<scale>/<name>`` and check it against its contract (:func:`sbotlab.contracts.load`)."""
+        from . import contracts
 
-        return io.open_dataset(self.data / name, required=required)
+        return contracts.load(self.data / name, required=required)
 
     def caption(self, ds=None) -> str:
         """The scale line for a figure caption, from the dataset's own config when given."""

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import paper
+from . import contracts, paper
 
 REPRODUCED = "reproduced"
 NOT_REPRODUCED = "not reproduced"
@@ -259,16 +259,10 @@ def _ci(lo: float, hi: float, pct: bool = True) -> str:
     return f" [{_pct(lo)}, {_pct(hi)}]" if pct else f" [{lo:.1f}, {hi:.1f}]"
 
 
-def _open(path, required=()):
-    from .io import open_dataset
-
-    return open_dataset(path, required=required)
-
-
 def evolution_rows(data_dir) -> list[Row]:
     """The scorecard's rows shown in the chapter on this stage."""
     data, rows = Path(data_dir), []
-    evo = _open(data / "evolution.nc", required=("reached_F100",))
+    evo = contracts.load_evolution(data / "evolution.nc")
     n, k, gens = int(evo.sizes["run"]), int(evo.reached_F100.sum()), int(evo.sizes["generation"])
     pk, pn = paper.value(paper.EVOLUTION, "runs_reaching_F100"), paper.value(paper.EVOLUTION, "runs")
     pg = paper.value(paper.EVOLUTION, "generations")
@@ -282,7 +276,7 @@ def evolution_rows(data_dir) -> list[Row]:
 def selection_rows(data_dir) -> list[Row]:
     """The scorecard's rows shown in the chapter on this stage."""
     data, rows = Path(data_dir), []
-    sel = _open(data / "selection.nc", required=("fallback_used", "chosen_run", "chosen_generation"))
+    sel = contracts.load_selection(data / "selection.nc")
     a = sel.attrs
     fallback = bool(sel.fallback_used)
     n_trials = int(a.get("n_trials", 0))
@@ -304,7 +298,7 @@ def selection_rows(data_dir) -> list[Row]:
 def posteval_rows(data_dir) -> list[Row]:
     """The scorecard's rows shown in the chapter on this stage."""
     data, rows = Path(data_dir), []
-    pe = _open(data / "posteval.nc", required=("success", "symmetric", "role_ratio"))
+    pe = contracts.load_posteval(data / "posteval.nc")
     P = paper.POSTEVAL
     sym = pe.symmetric.values.astype(bool)
     success = pe.success.values.astype(bool)
@@ -375,7 +369,7 @@ def noise_claims(ns) -> dict:
 def noise_rows(data_dir) -> list[Row]:
     """The scorecard's rows shown in the chapter on this stage."""
     data, rows = Path(data_dir), []
-    ns = _open(data / "noise_sweep.nc", required=("mean_fitness", "fitness_ci_low", "fitness_ci_high"))
+    ns = contracts.load_noise_sweep(data / "noise_sweep.nc")
     claims = noise_claims(ns)
     n, L = int(ns.sizes["trial"]), int(ns.sizes["noise_scale"])
     scale = f"{L} noise levels × {n:,} trials"
@@ -400,7 +394,7 @@ def noise_rows(data_dir) -> list[Row]:
 def phase_rows(data_dir) -> list[Row]:
     """The scorecard's rows shown in the chapter on this stage."""
     data, rows = Path(data_dir), []
-    ph = _open(data / "phases.nc", required=("ra_skip_fraction", "ra_skip_n"))
+    ph = contracts.load_phases(data / "phases.nc")
     allg = ph.sel(group="all")
     n = int(allg.ra_skip_n.sel(outcome="success"))
     skip = float(allg.ra_skip_fraction.sel(outcome="success"))

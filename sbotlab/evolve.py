@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from . import ga, io, orientations, paper
+from . import contracts, ga, io, orientations, paper
 from .cli import UsageError, load_workflow_config, writable_output
 from .ctrnn import GENOTYPE_LENGTH
 from .seeds import is_seed
@@ -144,9 +144,6 @@ class CheckpointError(io.DatasetError):
     """A checkpoint that cannot be resumed from (another configuration, inconsistent, or beyond the run's end)."""
 
 
-CHECKPOINT_VARS = ("population", "best_fitness", "mean_fitness", "min_fitness", "best_genotype")
-
-
 def _resumable_keys(settings: dict) -> dict:
     """The settings a checkpoint must share with the run (all but generations and checkpoint_every)."""
     from .config import RESUMABLE_EVOLUTION_KEYS
@@ -164,10 +161,10 @@ def load_checkpoint(cfg: EvolutionConfig, path: Path):
     """
     if not path.exists():
         return None
-    ds = io.open_dataset(path, required=CHECKPOINT_VARS)
-    for key in ("evolution_config", "next_generation"):
-        if key not in ds.attrs:
-            raise CheckpointError(f"checkpoint {path} lacks the attribute {key!r}: not a checkpoint of sbotlab evolve")
+    try:
+        ds = contracts.load_checkpoint(path)
+    except contracts.ContractError as exc:
+        raise CheckpointError(f"{exc}: not a checkpoint of sbotlab evolve; delete it to start afresh") from exc
     try:
         saved = json.loads(ds.attrs["evolution_config"])
     except json.JSONDecodeError as exc:
@@ -187,7 +184,7 @@ def load_checkpoint(cfg: EvolutionConfig, path: Path):
                 f"checkpoint {path} holds a {name} of shape {ds[name].shape}, expected {expected} "
                 f"(population {cfg.population} x {GENOTYPE_LENGTH} genes)"
             )
-    lengths = {name: ds[name].shape[0] for name in CHECKPOINT_VARS if name != "population"}
+    lengths = {name: ds[name].shape[0] for name in ("best_fitness", "mean_fitness", "min_fitness", "best_genotype")}
     if set(lengths.values()) != {generation}:
         raise CheckpointError(
             f"checkpoint {path} is inconsistent: next generation {generation}, history lengths "
@@ -356,12 +353,13 @@ def evolve_runs(cfgs, outs, checkpoints=None, log=None, workflow_config=None, pr
             if run.state.generation % run.cfg.checkpoint_every == 0 or run.state.generation == generations:
                 io.write_dataset(_checkpoint_dataset(run.cfg, run.state, run.history, run.evaluated, run.fitness),
                                  run.checkpoint, config={"evolution": run.cfg.as_dict(), **provenance},
-                                 seed=run.cfg.seed, before_commit=_checkpoint_pause)
+                                 seed=run.cfg.seed, before_commit=_checkpoint_pause, contract=contracts.CHECKPOINT)
     if bar is not None:
         bar.close()
     for run in runs:
         ds = run_dataset(run.cfg, run.history, run.evaluated, run.fitness)
-        io.write_dataset(ds, run.out, config={"evolution": run.cfg.as_dict(), **provenance}, seed=run.cfg.seed)
+        io.write_dataset(ds, run.out, config={"evolution": run.cfg.as_dict(), **provenance}, seed=run.cfg.seed,
+                         contract=contracts.RUN)
         log(f"wrote {run.out}")
     return [r.out for r in runs]
 
@@ -381,7 +379,7 @@ class _Run:
 
 def combine(run_paths, out, workflow_config=None) -> Path:
     """Stack per-run datasets into one dataset with a ``run`` dimension (coordinate = seed)."""
-    runs = [io.open_dataset(p, required=("best_fitness", "mean_fitness", "best_genotype")) for p in run_paths]
+    runs = [contracts.load_run(p) for p in run_paths]
     seeds = [int(r.attrs["seed"]) for r in runs]
     repeated = sorted({s for s in seeds if seeds.count(s) > 1})
     if repeated:
@@ -399,7 +397,8 @@ def combine(run_paths, out, workflow_config=None) -> Path:
     ds["max_fitness"] = best.max("generation").assign_attrs(units="1", long_name="highest best fitness of the run")
     ds["run"].attrs["long_name"] = "evolutionary run (its seed)"
     ds.attrs = {}
-    return io.write_dataset(ds, out, config=workflow_config or {}, extra_attrs={"runs": json.dumps(seeds)})
+    return io.write_dataset(ds, out, config=workflow_config or {}, extra_attrs={"runs": json.dumps(seeds)},
+                            contract=contracts.EVOLUTION)
 
 
 # ---------------------------------------------------------------- CLI
@@ -468,8 +467,7 @@ def _figures_cli(args):
     from .plots import evolution as plots
     from .plots.common import save_figure
 
-    ds = io.open_dataset(args.evolution, required=("best_fitness", "mean_fitness", "reached_F100",
-                                                   "first_generation_F100", "max_fitness"))
+    ds = contracts.load_evolution(args.evolution)
     cfg = io.dataset_config(ds)
     save_figure(plots.plot_evolution_curves(ds, cfg), args.curves)
     save_figure(plots.plot_run_table(ds, cfg), args.table)

@@ -5,13 +5,13 @@ when imported, so a new stage needs no edit here beyond its module name in
 ``PLOT_MODULES`` (a misspelt name fails on import).  ``sbotlab/plots/posteval.py``
 registers Fig. 4 this way::
 
-    from .. import figures
-    figures.register_figure("fig4", figures.simple(plot_fig4, POSTEVAL_VARS),
+    from .. import contracts, figures
+    figures.register_figure("fig4", figures.simple(plot_fig4, contracts.POSTEVAL),
                             help="Fig. 4a/4b box plots from posteval.nc")
 
-``simple(plot_fn, required)`` wraps a plotting function ``plot_fn(ds, config=None) -> Figure``
-of one dataset: it opens the dataset (``DatasetError`` naming the file if it
-is missing, corrupt or lacks a ``required`` variable), draws, and writes
+``simple(plot_fn, contract)`` wraps a plotting function ``plot_fn(ds, config=None) -> Figure``
+of one dataset: it opens the dataset with the contract's loader (``DatasetError``
+naming the file if it is missing, corrupt or breaks its contract), draws, and writes
 ``PATH`` as PNG plus a PDF beside it, atomically.  A maker with other needs
 (several datasets, an animation) is any callable ``make(inputs, out, config)
 -> list of written paths``.  ``config`` is the resolved workflow config given
@@ -55,14 +55,14 @@ def register_figure(name: str, make: Callable, help: str = "", n_inputs: int | N
     FIGURES[name] = FigureEntry(make=make, help=help, n_inputs=n_inputs)
 
 
-def simple(plot_fn: Callable, required=()) -> Callable:
-    """A maker for ``plot_fn(ds, config=None) -> Figure`` of one dataset, saved as PNG + PDF."""
+def simple(plot_fn: Callable, contract) -> Callable:
+    """A maker for ``plot_fn(ds, config=None) -> Figure`` of one dataset under ``contract``, saved as PNG + PDF."""
 
     def make(inputs, out, config):
-        from .io import dataset_config, open_dataset
+        from .io import dataset_config
         from .plots.common import save_figure
 
-        ds = open_dataset(inputs[0], required=required)
+        ds = contract.load(inputs[0])
         fig = plot_fn(ds, config=config or dataset_config(ds))
         return save_figure(fig, out)
 

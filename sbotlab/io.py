@@ -67,17 +67,23 @@ def commit_atomic(tmp: Path, path: str | os.PathLike) -> None:
     os.replace(tmp, path)
 
 
-def write_dataset(ds: xr.Dataset, path, config=None, seed=None, extra_attrs=None, before_commit=None) -> Path:
+def write_dataset(ds: xr.Dataset, path, config=None, seed=None, extra_attrs=None, before_commit=None,
+                  contract=None) -> Path:
     """Write ``ds`` to ``path`` as netCDF (h5netcdf) atomically, adding provenance attributes.
 
     Nothing is ever left half-written under ``path``: the data goes to a
-    temporary file in the same folder, which is renamed when complete.
+    temporary file in the same folder, which is renamed when complete.  With
+    a ``contract`` (``sbotlab.contracts``) the dataset, provenance included,
+    is checked first: one that breaks it raises ContractError and no file is
+    written.
     """
     path = Path(path)
     ds = ds.copy()
     ds.attrs.update(provenance(config, seed))
     if extra_attrs:
         ds.attrs.update(extra_attrs)
+    if contract is not None:
+        contract.validate(ds, f"the dataset to be written to {path}")
     tmp = atomic_path(path)
     try:
         ds.to_netcdf(tmp, engine=ENGINE)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from sbotlab import compare, io
+from sbotlab import compare, contracts, io
 from sbotlab.compare import NOT_COMPARABLE, NOT_REPRODUCED, REPRODUCED
 
 # ----------------------------------------------------------------- intervals
@@ -133,14 +133,14 @@ N_TRIALS = 100
 
 
 def _write(ds, path):
-    return io.write_dataset(ds, path, config={"scale": "constructed"}, seed=0)
+    return io.write_dataset(ds, path, config={"scale": "constructed"}, contract=contracts.contract_for(path))
 
 
 def _datasets(tmp_path, asym_successes=95, ra_skips=10):
-    """Minimal datasets holding what the scorecard reads, at a size where every verdict is comparable."""
+    """Datasets built from their contracts, holding what the scorecard reads at a size where every verdict is
+    comparable (the rest filled in)."""
     rng = np.random.default_rng(0)
-    evo = xr.Dataset({"reached_F100": ("run", np.array([1, 1, 1, 1] + [0] * 16, dtype=bool))},
-                     coords={"run": np.arange(20), "generation": np.arange(10_000)})
+    evo = contracts.EVOLUTION.build(reached_F100=[1, 1, 1, 1] + [0] * 16, sizes={"generation": 10_000, "gene": 1})
     _write(evo, tmp_path / "evolution.nc")
     sym = np.array([True] * 8 + [False] * 28)
     success = np.zeros((36, N_TRIALS), dtype=bool)
@@ -150,25 +150,20 @@ def _datasets(tmp_path, asym_successes=95, ra_skips=10):
     gripper = np.where(sym[:, None], rng.integers(0, 2, (36, N_TRIALS)), 0)
     share_l = np.array([(gripper[d][success[d]] == 0).mean() for d in range(36)])
     role = np.maximum(share_l, 1 - share_l)
-    pe = xr.Dataset({"success": (("duplet", "trial"), success), "symmetric": ("duplet", sym),
-                     "role_ratio": ("duplet", role)})
+    pe = contracts.POSTEVAL.build(success=success, symmetric=sym, role_ratio=role)
     _write(pe, tmp_path / "posteval.nc")
     levels = np.array([0.0, 0.01, 0.03, 0.1, 0.3, 1.0])
     mean = np.array([[95.0] * 6, [5, 20, 60, 92, 95, 95], [94.0] * 6])  # asymmetric, symmetric, symmetric+1
-    ns = xr.Dataset({"mean_fitness": (("condition", "noise_scale"), mean),
-                     "fitness_ci_low": (("condition", "noise_scale"), mean - 2),
-                     "fitness_ci_high": (("condition", "noise_scale"), mean + 2),
-                     "trial_fitness": (("trial",), np.zeros(N_TRIALS))},
-                    coords={"condition": ["asymmetric", "symmetric", "symmetric+1"], "noise_scale": levels})
+    ns = contracts.NOISE_SWEEP.build(mean_fitness=mean, fitness_ci_low=mean - 2, fitness_ci_high=mean + 2,
+                                     condition=["asymmetric", "symmetric", "symmetric+1"], noise_scale=levels,
+                                     sizes={"trial": N_TRIALS})
     _write(ns, tmp_path / "noise_sweep.nc")
     skip = np.array([[ra_skips / N_TRIALS, 0.5]] * 3)
-    ph = xr.Dataset({"ra_skip_fraction": (("group", "outcome"), skip),
-                     "ra_skip_n": (("group", "outcome"), np.array([[N_TRIALS, 10]] * 3))},
-                    coords={"group": ["asymmetric", "symmetric", "all"], "outcome": ["success", "failure"]})
+    ph = contracts.PHASES.build(ra_skip_fraction=skip, ra_skip_n=np.array([[N_TRIALS, 10]] * 3),
+                                group=["asymmetric", "symmetric", "all"], outcome=["success", "failure"], other_sizes=1)
     _write(ph, tmp_path / "phases.nc")
-    sel = xr.Dataset({"fallback_used": ((), False), "chosen_run": ((), 2), "chosen_generation": ((), 7_000),
-                      "chosen_success_rate": ((), 0.96)},
-                     attrs={"n_trials": 36_000, "pool_size": 20_000})
+    sel = contracts.SELECTION.build(fallback_used=False, chosen_run=2, chosen_generation=7_000, chosen_success_rate=0.96,
+                                    attrs={"n_trials": 36_000, "pool_size": 20_000}, other_sizes=1)
     _write(sel, tmp_path / "selection.nc")
     return tmp_path
 

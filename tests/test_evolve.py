@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from sbotlab import evolve, io
+from sbotlab import contracts, evolve, io
 
 SMALL = dict(population=10, n_parents=2, copies=5, theta_n=2, trials_per_duplet=1, checkpoint_every=2)
 CLI_SMALL = [f"--{k.replace('_', '-')}={v}" for k, v in SMALL.items()]
@@ -131,7 +131,7 @@ def test_checkpoint_of_other_config_is_refused(tmp_path):
     ckpt = tmp_path / "ckpt.nc"
     cfg = evolve.EvolutionConfig(seed=3, generations=8, **SMALL)
     state, history = evolve.ga.init(cfg.ga_params(), 3), evolve.History()
-    io.write_dataset(evolve._checkpoint_dataset(cfg, state, history), ckpt)
+    io.write_dataset(evolve._checkpoint_dataset(cfg, state, history), ckpt, seed=cfg.seed, contract=contracts.CHECKPOINT)
     other = evolve.EvolutionConfig(seed=3, generations=8, **{**SMALL, "mutation_sigma": 2.0})
     with pytest.raises(ValueError, match="mutation_sigma"):
         evolve.evolve(other, out, ckpt, log=lambda s: None)
@@ -249,7 +249,8 @@ def test_cli_refuses_checkpoint_of_other_config_with_a_message(tmp_path, capsys)
 
     ckpt = tmp_path / "ckpt.nc"
     cfg = evolve.EvolutionConfig(seed=3, generations=8, **SMALL)
-    io.write_dataset(evolve._checkpoint_dataset(cfg, evolve.ga.init(cfg.ga_params(), 3), evolve.History()), ckpt)
+    io.write_dataset(evolve._checkpoint_dataset(cfg, evolve.ga.init(cfg.ga_params(), 3), evolve.History()), ckpt,
+                     seed=cfg.seed, contract=contracts.CHECKPOINT)
     args = ["evolve", "--seed=3", "--generations=8", f"--out={tmp_path / 'run.nc'}", f"--checkpoint={ckpt}",
             "--no-progress", *CLI_SMALL, "--mutation-sigma=2"]
     assert cli.main(args) == 1

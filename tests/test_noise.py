@@ -6,7 +6,7 @@ import pytest
 import xarray as xr
 
 from conftest import assert_figure
-from sbotlab import ctrnn, evaluate, io
+from sbotlab import contracts, ctrnn, evaluate, io
 from sbotlab.analyses import noise
 
 
@@ -14,15 +14,11 @@ def random_genotype(seed):
     return np.random.default_rng(seed).uniform(-ctrnn.GENE_RANGE, ctrnn.GENE_RANGE, ctrnn.GENOTYPE_LENGTH)
 
 
-def write_selection(path, genotype, name="chosen_genotype", run=3, generation=17):
-    ds = xr.Dataset(
-        {
-            name: ("gene", np.asarray(genotype, np.float64)),
-            "chosen_run": ((), np.int64(run)),
-            "chosen_generation": ((), np.int64(generation)),
-        }
-    )
-    io.write_dataset(ds, path)
+def write_selection(path, genotype, run=3, generation=17):
+    """A selection.nc built from its contract, holding ``genotype`` as the chosen controller."""
+    ds = contracts.SELECTION.build(sizes={"member": 1, "duplet": 1, "evolution_run": 1},
+                                   chosen_genotype=genotype, chosen_run=run, chosen_generation=generation)
+    io.write_dataset(ds, path, contract=contracts.SELECTION)
     return path
 
 
@@ -181,11 +177,10 @@ def test_load_chosen_genotype(tmp_path):
         noise.load_chosen_genotype(tmp_path / "missing.nc")
     bad = tmp_path / "bad.nc"
     io.write_dataset(xr.Dataset({"something": ("gene", g)}), bad)
-    with pytest.raises(io.DatasetError, match="bad.nc.*no selected genotype"):
+    with pytest.raises(io.DatasetError, match="bad.nc.*selection dataset contract.*missing data variable 'chosen_genotype'"):
         noise.load_chosen_genotype(bad)
-    short = tmp_path / "short.nc"
-    io.write_dataset(xr.Dataset({"chosen_genotype": ("gene", g[:10])}), short)
-    with pytest.raises(io.DatasetError, match="short.nc"):
+    short = write_selection(tmp_path / "short.nc", g[:10])  # meets the contract, but is no controller
+    with pytest.raises(io.DatasetError, match=r"short.nc: chosen_genotype has shape \(10,\)"):
         noise.load_chosen_genotype(short)
 
 
@@ -197,7 +192,7 @@ def test_cli_noise_sweep_and_figure(tmp_path, capsys):
     rc = cli.main(["noise-sweep", "--selection", str(sel), "--out", str(out), "--levels", "0", "0.1", "1",
                    "--trials", "8", "--seed", "3"])
     assert rc == 0 and out.exists()
-    ds = io.open_dataset(out, required=("F", "success", "gripper", "alpha", "beta", "mean_fitness"))
+    ds = contracts.load_noise_sweep(out, required=contracts.NOISE_SWEEP.data_vars)  # levels hold 0: sym0_* too
     assert ds.attrs["seed"] == 3 and ds.attrs["selection_chosen_run"] == 3
     png = tmp_path / "fig" / "noise_sweep.png"
     assert cli.main(["noise-figure", str(out), "--out", str(png)]) == 0

@@ -7,7 +7,7 @@ import xarray as xr
 from PIL import Image
 
 from conftest import assert_figure
-from sbotlab import ctrnn, figures, io, orientations
+from sbotlab import contracts, ctrnn, figures, io, orientations
 from sbotlab.analyses import posteval, roles
 from sbotlab.cli import main
 
@@ -17,16 +17,10 @@ def random_genotype(seed=3):
 
 
 def write_selection(path, genotype):
-    ds = xr.Dataset(
-        {
-            "chosen_genotype": ("gene", genotype),
-            "chosen_run": ((), 4),
-            "chosen_generation": ((), 17),
-            "chosen_member": ((), 0),
-            "fallback_used": ((), True),
-        }
-    )
-    io.write_dataset(ds, path)
+    """A selection.nc built from its contract, holding ``genotype`` as the chosen controller."""
+    ds = contracts.SELECTION.build(sizes={"member": 1, "duplet": 1, "evolution_run": 1}, chosen_genotype=genotype,
+                                   chosen_run=4, chosen_generation=17, chosen_member=0, fallback_used=True)
+    io.write_dataset(ds, path, contract=contracts.SELECTION)
     return path
 
 
@@ -39,20 +33,12 @@ def synthetic_posteval(n=20, seed=0, no_success=(2,)):
     success[list(no_success)] = False
     grip_l = np.where(sym[:, None], rng.random((len(d), n)) < 0.5, True)
     gripper = np.where(success, np.where(grip_l, 0, 1), -1).astype(np.int8)
-    dims = ("duplet", "trial")
-    ds = xr.Dataset(
-        {
-            "success": (dims, success),
-            "gripper": (dims, gripper),
-            "fitness": (dims, np.where(success, 100.0, 1.0)),
-            "end_step": (dims, np.full(success.shape, 120, np.int32)),
-            "n_collisions": (dims, np.zeros(success.shape, np.int32)),
-        },
-        coords={"duplet": np.arange(len(d)), "trial": np.arange(n), "alpha": ("duplet", np.degrees(d[:, 0])),
-                "beta": ("duplet", np.degrees(d[:, 1])), "symmetric": ("duplet", sym)},
+    ds = contracts.POSTEVAL.build(
+        success=success, gripper=gripper, fitness=np.where(success, 100.0, 1.0),
+        end_step=np.full(success.shape, 120), alpha=np.degrees(d[:, 0]), beta=np.degrees(d[:, 1]), symmetric=sym,
         attrs={"theta_n": 8, "chosen_run": 4, "chosen_generation": 17, "fallback_used": 1},
     )
-    return roles.summarise(ds)
+    return contracts.POSTEVAL.validate(roles.summarise(ds))
 
 
 # ------------------------------------------------------------ pure helpers
@@ -116,7 +102,7 @@ def test_posteval_schema_and_end_criterion(selection_path, tmp_path):
     out = tmp_path / "posteval.nc"
     assert main(["posteval", "--selection", str(selection_path), "--out", str(out), "--theta-n", "2",
                  "--trials-per-duplet", "4", "--seed", "5"]) == 0
-    ds = io.open_dataset(out, required=posteval.POSTEVAL_VARS)
+    ds = contracts.load_posteval(out)
     assert ds["success"].dims == ("duplet", "trial") and ds.sizes == {"duplet": 3, "trial": 4}
     for name in ("alpha", "beta", "symmetric"):
         assert ds[name].dims == ("duplet",)
@@ -318,7 +304,7 @@ def test_register_figure_for_other_stages(tmp_path):
 @pytest.mark.slow
 def test_posteval_outputs_e2e(e2e_root):
     cfg = io.dataset_config(io.open_dataset(e2e_root / "data/test/selection.nc"))["posteval"]
-    ds = io.open_dataset(e2e_root / "data/test/posteval.nc", required=posteval.POSTEVAL_VARS)
+    ds = contracts.load_posteval(e2e_root / "data/test/posteval.nc")
     assert ds.sizes["duplet"] == 36 and ds.sizes["trial"] == cfg["trials_per_duplet"]
     assert int(ds["symmetric"].sum()) == 8
     assert ds.attrs["seed"] == cfg["seed"]

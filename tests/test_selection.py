@@ -6,28 +6,21 @@ import pytest
 import xarray as xr
 
 from conftest import assert_figure
-from sbotlab import ctrnn, io
+from sbotlab import contracts, ctrnn, io
 from sbotlab.analyses import selection
 from sbotlab.cli import main
 
 
 def make_evolution(runs=(1, 2, 3), generations=6, reached=(False, False, False), max_fitness=(3.0, 5.0, 4.0), seed=0):
-    """A stand-in evolution.nc dataset with random genotypes (the layout of the evolution stage)."""
+    """A stand-in evolution.nc dataset with random genotypes, built from its contract."""
     rng = np.random.default_rng(seed)
     R, G = len(runs), generations
     best = np.tile(np.asarray(max_fitness, float)[:, None], (1, G))
     reached = np.asarray(reached, bool)
-    return xr.Dataset(
-        {
-            "best_fitness": (("run", "generation"), best),
-            "mean_fitness": (("run", "generation"), best / 2),
-            "min_fitness": (("run", "generation"), best / 4),
-            "best_genotype": (("run", "generation", "gene"), rng.uniform(-10, 10, (R, G, ctrnn.GENOTYPE_LENGTH))),
-            "reached_F100": ("run", reached),
-            "first_generation_F100": ("run", np.where(reached, 1, -1)),
-            "max_fitness": ("run", np.asarray(max_fitness, float)),
-        },
-        coords={"run": list(runs), "generation": np.arange(G)},
+    return contracts.EVOLUTION.build(
+        best_fitness=best, mean_fitness=best / 2, min_fitness=best / 4,
+        best_genotype=rng.uniform(-10, 10, (R, G, ctrnn.GENOTYPE_LENGTH)),
+        reached_F100=reached, first_generation_F100=np.where(reached, 1, -1), max_fitness=max_fitness, run=runs,
     )
 
 
@@ -148,7 +141,7 @@ def test_cli_chunks_and_merge_schema(evo_path, tmp_path):
         files.append(str(out))
     assert main(_chunk_args(evo_path, tmp_path / "single.nc", 0, 1)) == 0
     assert main(["select-merge", "--evolution", str(evo_path), "--out", str(tmp_path / "selection.nc"), *files]) == 0
-    sel = io.open_dataset(tmp_path / "selection.nc", required=selection.SELECTION_VARS)
+    sel = contracts.load_selection(tmp_path / "selection.nc")
     assert sel.sizes["member"] == 3 and sel.sizes["duplet"] == 3 and sel.sizes["gene"] == ctrnn.GENOTYPE_LENGTH
     assert sel["run"].values.tolist() == [2, 2, 2] and sel["generation"].values.tolist() == [2, 3, 4]
     assert sel["symmetric"].values.tolist() == [True, False, True]
@@ -197,8 +190,8 @@ def test_chunk_runtime_estimate_grows_with_the_pool():
 
 @pytest.mark.slow
 def test_selection_outputs_e2e(e2e_root):
-    sel = io.open_dataset(e2e_root / "data/test/selection.nc", required=selection.SELECTION_VARS)
-    evo = io.open_dataset(e2e_root / "data/test/evolution.nc")
+    sel = contracts.load_selection(e2e_root / "data/test/selection.nc")
+    evo = contracts.load_evolution(e2e_root / "data/test/evolution.nc")
     cfg = io.dataset_config(sel)["selection"]
     gens = [g for g in evo["generation"].values if g >= cfg["first_generation"]][:: cfg["stride"]]
     assert sel.sizes["member"] == len(gens) * int(sel["pooled"].sum())

@@ -33,8 +33,9 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from .. import contracts
 from ..cli import UsageError, check_seed, load_workflow_config, writable_output
-from ..io import DatasetError, open_dataset, write_dataset
+from ..io import write_dataset
 
 CONDITIONS = ("asymmetric", "symmetric", "symmetric+1")
 # Key streams under the sweep's seed: symmetric and symmetric+1 share one.
@@ -44,44 +45,21 @@ BOOTSTRAP_RESAMPLES = 2000
 CI_LEVEL = 0.95
 SYMMETRY_CHECK_TRIALS = 64
 
-GENOTYPE_VARIABLES = ("chosen_genotype", "selected_genotype", "genotype", "best_genotype")
-
-
 # ---------------------------------------------------------------- the selected controller
 
 
 def load_chosen_genotype(path) -> tuple[np.ndarray, dict]:
     """The selected controller in ``selection.nc``: (genotype (263,), info dict).
 
-    Looks for a 263-gene variable named ``chosen_genotype`` (or one of
-    GENOTYPE_VARIABLES); ``info`` holds ``chosen_run`` and
-    ``chosen_generation`` (from variables or attributes) when present.
-    Raises DatasetError naming the file when it is missing, unreadable or
-    holds no usable genotype.
+    ``info`` says where it came from: the file, the variable and the chosen
+    run and generation.  Raises DatasetError naming the file when it is
+    missing, unreadable, breaks its contract or holds no usable genotype.
     """
-    from .. import ctrnn
-
-    ds = open_dataset(path)
-    name = next((v for v in GENOTYPE_VARIABLES if v in ds.variables), None)
-    if name is None:
-        raise DatasetError(
-            f"dataset {path} holds no selected genotype (expected a variable named one of "
-            f"{', '.join(GENOTYPE_VARIABLES)})"
-        )
-    g = np.asarray(ds[name].values, dtype=np.float64).squeeze()
-    if g.shape != (ctrnn.GENOTYPE_LENGTH,):
-        raise DatasetError(
-            f"dataset {path}: variable {name!r} has shape {ds[name].shape}, expected ({ctrnn.GENOTYPE_LENGTH},) genes"
-        )
-    if not np.all(np.isfinite(g)):
-        raise DatasetError(f"dataset {path}: variable {name!r} holds non-finite genes")
-    info = {"source": str(path), "variable": name}
-    for key in ("chosen_run", "chosen_generation"):
-        if key in ds.variables:
-            info[key] = int(np.asarray(ds[key].values).squeeze())
-        elif key in ds.attrs:
-            info[key] = int(ds.attrs[key])
-    return g, info
+    sel = contracts.load_selection(path)
+    genotype = contracts.chosen_genotype(sel, f"dataset {path}")
+    info = {"source": str(path), "variable": "chosen_genotype",
+            "chosen_run": int(sel["chosen_run"].item()), "chosen_generation": int(sel["chosen_generation"].item())}
+    return genotype, info
 
 
 # ---------------------------------------------------------------- trials
@@ -385,7 +363,7 @@ def run(args):
     out, config, genotype, info = _sweep_inputs(args)
     ds = sweep(genotype, args.levels, args.trials, args.seed)
     ds.attrs.update({f"selection_{k}": v for k, v in info.items()})
-    write_dataset(ds, out, config=config, seed=args.seed)
+    write_dataset(ds, out, config=config, seed=args.seed, contract=contracts.NOISE_SWEEP)
     for cond in CONDITIONS:
         row = ds.sel(condition=cond)
         print(f"{cond:>12}: " + "  ".join(
@@ -401,7 +379,7 @@ def run_breakdown(args):
     out, config, genotype, info = _sweep_inputs(args)
     ds = breakdown(genotype, args.levels, args.trials, args.seed)
     ds.attrs.update({f"selection_{k}": v for k, v in info.items()})
-    write_dataset(ds, out, config=config, seed=args.seed)
+    write_dataset(ds, out, config=config, seed=args.seed, contract=contracts.NOISE_BREAKDOWN)
     for name in ds.component.values:
         row = ds.sel(component=name)
         print(f"{name:>8}: " + "  ".join(f"{s:g}:{r:.0%}" for s, r in zip(row.noise_scale.values, row.success_rate.values)))
@@ -412,7 +390,7 @@ def run_breakdown(args):
 def run_figure(args):
     from ..plots import noise as plot
 
-    ds = open_dataset(args.sweep, required=("mean_fitness", "fitness_ci_low", "fitness_ci_high", "success_rate"))
+    ds = contracts.load_noise_sweep(args.sweep)
     for path in plot.noise_figure(ds, args.out):
         print(f"wrote {path}")
     return 0

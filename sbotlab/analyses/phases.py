@@ -58,8 +58,9 @@ from typing import NamedTuple
 import numpy as np
 import xarray as xr
 
+from .. import contracts
 from ..cli import UsageError, check_seed, load_workflow_config, writable_output
-from ..io import open_dataset, write_dataset
+from ..io import write_dataset
 from .noise import condition_duplets, load_chosen_genotype, round_robin_trials
 
 PHASES = ("starting", "RA", "gripping")
@@ -634,7 +635,7 @@ def run_traces(args):
     ds = record_traces(genotype, args.trials, args.seed, args.noise_scale)
     ds.attrs.update({f"selection_{k}": v for k, v in info.items()})
     set_encoding(ds, compression_encoding(ds))
-    write_dataset(ds, out, config=config, seed=args.seed)
+    write_dataset(ds, out, config=config, seed=args.seed, contract=contracts.TRACES)
     size = out.stat().st_size
     print(f"wrote {out}: {ds.sizes['trial']} trials, {size / 2**20:.2f} MiB "
           f"({ds.nbytes / 2**20:.1f} MiB uncompressed); {int((ds.gripper >= 0).sum())} successful")
@@ -644,10 +645,10 @@ def run_traces(args):
 def run_phases(args):
     out = writable_output(args.out)
     config = load_workflow_config(args.workflow_config)
-    traces = open_dataset(args.traces, required=("pos", "heading", "y", "gripper", "end_step", "genotype", "condition"))
+    traces = contracts.load_traces(args.traces)
     ds = analyse(traces)
     ds.attrs.update({k: v for k, v in traces.attrs.items() if k.startswith("selection_")})
-    write_dataset(ds, out, config=config, seed=traces.attrs.get("seed"))
+    write_dataset(ds, out, config=config, seed=traces.attrs.get("seed"), contract=contracts.PHASES)
     for line in summary_lines(ds):
         print(line)
     print(f"wrote {out}")
@@ -657,7 +658,7 @@ def run_phases(args):
 def run_figures(args):
     from ..plots import phases as plot
 
-    ds = open_dataset(args.phases, required=("duration", "activation", "example_activation", "ydist_quantiles"))
+    ds = contracts.load_phases(args.phases)
     written = []
     written += plot.durations_figure(ds, args.durations)
     written += plot.activation_figure(ds, args.activation)

@@ -25,14 +25,11 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from .. import paper
+from .. import contracts, paper
 from ..cli import UsageError, check_positive, load_workflow_config, writable_output
-from ..io import DatasetError, open_dataset, write_dataset
+from ..io import write_dataset
 from . import roles
 
-# selection.nc's variables that name the chosen controller (sbotlab.analyses.selection.SELECTION_VARS: all it holds)
-CHOSEN_VARS = ("chosen_genotype", "chosen_run", "chosen_generation", "fallback_used")
-POSTEVAL_VARS = ("success", "gripper", "fitness", "end_step", "n_collisions", "success_rate", "role_ratio")
 POSTEVAL_MAX_COLLISIONS = 1
 # the five moments Fig. 3 shows (the behavioural phases are sbotlab.analyses.phases.PHASES)
 SNAPSHOT_PHASES = ("initial", "starting", "role allocation", "gripping", "grip")
@@ -62,17 +59,6 @@ def end_criterion(max_collisions: int) -> str:
         f"a post-evaluation trial ends at a grip (success), at {int(max_collisions)} penalised collisions "
         "(failure), or after 250 steps = 50 s (failure)"
     )
-
-
-def chosen_genotype(sel: xr.Dataset) -> np.ndarray:
-    """The chosen controller's genotype (263,) from a selection dataset."""
-    from ..ctrnn import GENOTYPE_LENGTH
-
-    g = np.asarray(sel["chosen_genotype"].values, dtype=np.float64)
-    if g.shape != (GENOTYPE_LENGTH,) or not np.all(np.isfinite(g)):
-        raise DatasetError(f"selection dataset: chosen_genotype must be {GENOTYPE_LENGTH} finite genes, "
-                           f"got shape {g.shape}")
-    return g
 
 
 def to_duplet_trial(res: xr.Dataset, duplets_rad, n_per_duplet: int) -> xr.Dataset:
@@ -286,23 +272,23 @@ def _selection_attrs(sel: xr.Dataset) -> dict:
     }
 
 
-def _run(args, build) -> xr.Dataset:
-    """Check the options, open the selection, build the dataset and write it."""
+def _run(args, build, contract) -> xr.Dataset:
+    """Check the options, open the selection, build the dataset and write it under its ``contract``."""
     check_positive(args, "theta_n", "trials_per_duplet", "max_collisions")
     if not np.isfinite(args.noise_scale) or args.noise_scale < 0:
         raise UsageError(f"--noise-scale must be a finite number >= 0, got {args.noise_scale}")
     out = writable_output(args.out)
     config = load_workflow_config(args.workflow_config)
-    sel = open_dataset(args.selection, required=CHOSEN_VARS)
-    ds = build(chosen_genotype(sel))
+    sel = contracts.load_selection(args.selection)
+    ds = build(contracts.chosen_genotype(sel, f"dataset {args.selection}"))
     ds.attrs.update(_selection_attrs(sel))
-    write_dataset(ds, out, config=config, seed=args.seed)
+    write_dataset(ds, out, config=config, seed=args.seed, contract=contract)
     return ds
 
 
 def run_posteval(args) -> int:
     ds = _run(args, lambda g: posteval_dataset(g, args.theta_n, args.trials_per_duplet, args.seed,
-                                               args.noise_scale, args.max_collisions))
+                                               args.noise_scale, args.max_collisions), contracts.POSTEVAL)
     sym = ds["symmetric"].values
     print(
         f"posteval: {ds.sizes['duplet']} duplets x {ds.sizes['trial']} trials; success rate "
@@ -315,7 +301,7 @@ def run_posteval(args) -> int:
 
 def run_snapshots(args) -> int:
     ds = _run(args, lambda g: snapshot_dataset(g, args.seed, args.theta_n, args.trials_per_duplet,
-                                               args.noise_scale, args.max_collisions))
+                                               args.noise_scale, args.max_collisions), contracts.SNAPSHOTS)
     print(
         f"snapshots: {ds.attrs['n_recorded_success']} of {ds.attrs['n_recorded']} recorded trials succeeded; "
         f"kept {list(ds['example'].values)}"

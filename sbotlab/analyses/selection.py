@@ -41,12 +41,11 @@ import time
 import numpy as np
 import xarray as xr
 
-from .. import paper
+from .. import contracts, paper
 from ..cli import UsageError, check_positive, load_workflow_config, writable_output
-from ..io import DatasetError, open_dataset, write_dataset
+from ..io import DatasetError, write_dataset
 
 EVOLUTION_VARS = ("best_genotype", "best_fitness", "reached_F100", "max_fitness")
-SELECTION_VARS = ("chosen_genotype", "chosen_run", "chosen_generation", "mean_fitness", "success_rate", "fallback_used")
 CHUNK_VARS = ("mean_fitness", "success_rate", "duplet_mean_fitness", "duplet_success_rate")
 # Trial-set settings that every chunk of one selection must share.
 SETTINGS = ("first_generation", "stride", "theta_n", "trials_per_duplet", "seed", "noise_scale", "max_collisions", "chunks",
@@ -591,11 +590,11 @@ def run_chunk(args) -> int:
         raise UsageError(f"--first-generation must be >= 0, got {args.first_generation}")
     out = writable_output(args.out)
     config = load_workflow_config(args.workflow_config)
-    evo = check_evolution(open_dataset(args.evolution, required=EVOLUTION_VARS, load=False), args.evolution)
+    evo = check_evolution(contracts.load_evolution(args.evolution, load=False), args.evolution)
     ds = chunk_dataset(evo, args.chunk, args.chunks, args.first_generation, args.stride, args.theta_n,
                        args.trials_per_duplet, args.seed, args.noise_scale, args.max_collisions,
                        args.method, args.race_first, args.race_z)
-    write_dataset(ds, out, config=config, seed=args.seed)
+    write_dataset(ds, out, config=config, seed=args.seed, contract=contracts.SELECTION_CHUNK)
     n = ds.sizes["member"]
     print(f"chunk {args.chunk}/{args.chunks}: {n} of {ds.attrs['pool_size']} pool members x {ds.attrs['n_trials']} "
           f"trials in {ds.attrs['eval_seconds']:.1f} s ({ds.attrs['seconds_per_member']:.3f} s per member; "
@@ -607,10 +606,10 @@ def run_chunk(args) -> int:
 def run_merge(args) -> int:
     out = writable_output(args.out)
     config = load_workflow_config(args.workflow_config)
-    evo = check_evolution(open_dataset(args.evolution, required=EVOLUTION_VARS, load=False), args.evolution)
-    chunks = [open_dataset(p, required=CHUNK_VARS) for p in args.chunk_files]
+    evo = check_evolution(contracts.load_evolution(args.evolution, load=False), args.evolution)
+    chunks = [contracts.load_selection_chunk(p) for p in args.chunk_files]
     ds = merge_chunks(evo, chunks, names=args.chunk_files)
-    write_dataset(ds, out, config=config, seed=int(ds.attrs["seed"]))
+    write_dataset(ds, out, config=config, seed=int(ds.attrs["seed"]), contract=contracts.SELECTION)
     print(
         f"selection: {ds.attrs['selection_rule']}; pool of {ds.attrs['pool_size']} members from runs "
         f"{np.atleast_1d(ds.attrs['pooled_runs']).tolist()}; chosen run {int(ds.chosen_run)} generation {int(ds.chosen_generation)} "

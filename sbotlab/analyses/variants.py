@@ -20,8 +20,9 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from .. import contracts
 from ..cli import check_positive, load_workflow_config, writable_output
-from ..io import DatasetError, open_dataset, write_dataset
+from ..io import DatasetError, write_dataset
 
 Z95 = 1.959963984540054
 TIE_LEVEL = 0.95
@@ -138,12 +139,12 @@ def pool_roles(selection: xr.Dataset, evolution: xr.Dataset, top: int, theta_n: 
 def summarise_variant(folder) -> dict:
     """The chapter's quantities for one variant's folder of datasets."""
     folder = Path(folder)
-    evo = open_dataset(folder / "evolution.nc", required=("reached_F100", "first_generation_F100", "max_fitness"))
-    pe = open_dataset(folder / "posteval.nc", required=("success", "gripper", "role_ratio"))
-    sweep = open_dataset(folder / "noise_sweep.nc", required=("success_rate",))
-    br = open_dataset(folder / "noise_breakdown.nc", required=("success_rate",))
-    ph = open_dataset(folder / "phases.nc", required=("ra_skipped", "success"))
-    pr = open_dataset(folder / "pool_roles.nc", required=("role_ratio_asym", "tied"))
+    evo = contracts.load_evolution(folder / "evolution.nc")
+    pe = contracts.load_posteval(folder / "posteval.nc")
+    sweep = contracts.load_noise_sweep(folder / "noise_sweep.nc")
+    br = contracts.load_noise_breakdown(folder / "noise_breakdown.nc")
+    ph = contracts.load_phases(folder / "phases.nc")
+    pr = contracts.load_pool_roles(folder / "pool_roles.nc")
     reached = evo["reached_F100"].values.astype(bool)
     first = evo["first_generation_F100"].values
     sym = pe["symmetric"].values.astype(bool)
@@ -264,10 +265,10 @@ def _run_pool_roles(args):
     check_positive(args, "top", "theta_n", "trials_per_duplet", "max_collisions", what="must be a positive integer")
     out = writable_output(args.out)
     config = load_workflow_config(args.workflow_config)
-    sel = open_dataset(args.selection, required=("mean_fitness", "chosen_member"))
-    evo = open_dataset(args.evolution, required=("best_genotype",))
+    sel = contracts.load_selection(args.selection)
+    evo = contracts.load_evolution(args.evolution)
     ds = pool_roles(sel, evo, args.top, args.theta_n, args.trials_per_duplet, args.seed, args.max_collisions)
-    write_dataset(ds, out, config=config, seed=args.seed)
+    write_dataset(ds, out, config=config, seed=args.seed, contract=contracts.POOL_ROLES)
     print(f"{int(ds.tied.sum())} of {ds.sizes['rank']} top members tied with the chosen one; asymmetric role ratios "
           + ", ".join(f"{v:.0%}" for v in ds.role_ratio_asym.values))
     return 0
@@ -282,7 +283,7 @@ def _run_summary(args):
         if name != "baseline" and path.exists():
             descriptions[name] = json.loads(path.read_text()).get("variant", {}).get("description", "")
     ds = summary_dataset(args.data, args.names, descriptions)
-    write_dataset(ds, out, config=config)
+    write_dataset(ds, out, config=config, contract=contracts.VARIANTS_SUMMARY)
     print(f"wrote {out}")
     return 0
 
@@ -292,7 +293,7 @@ def _run_figure(args):
     from ..plots.variants import noise_curves
 
     config = load_workflow_config(args.workflow_config)
-    ds = open_dataset(args.summary, required=("sym_success", "asym_success"))
+    ds = contracts.load_variants_summary(args.summary)
     save_figure(noise_curves(ds, config), args.out)
     return 0
 

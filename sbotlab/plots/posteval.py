@@ -226,16 +226,13 @@ def plot_selection(sel, config=None):
 
 
 def _register():
-    from .. import figures
-    from ..analyses.posteval import POSTEVAL_VARS
-    from ..analyses.selection import SELECTION_VARS
+    from .. import contracts, figures
 
-    heat_vars = POSTEVAL_VARS + ("l_gripper_fraction",)
-    figures.register_figure("fig4", figures.simple(plot_fig4, POSTEVAL_VARS),
+    figures.register_figure("fig4", figures.simple(plot_fig4, contracts.POSTEVAL),
                             help="Fig. 4a/4b box plots from posteval.nc")
-    figures.register_figure("posteval-heatmaps", figures.simple(plot_heatmaps, heat_vars),
+    figures.register_figure("posteval-heatmaps", figures.simple(plot_heatmaps, contracts.POSTEVAL),
                             help="success rate and gripper over (alpha, beta) from posteval.nc")
-    figures.register_figure("selection", figures.simple(plot_selection, SELECTION_VARS),
+    figures.register_figure("selection", figures.simple(plot_selection, contracts.SELECTION),
                             help="selection pool fitness by generation from selection.nc")
 
 

@@ -27,7 +27,7 @@ import matplotlib.pyplot as plt
 from matplotlib import animation
 from matplotlib.patches import Circle, Polygon
 
-from .. import io
+from .. import contracts, io
 from ..world import WorldParams
 from .common import PAGE_WIDTH_IN, PALETTE, SMALL_PT, scale_caption
 
@@ -231,12 +231,9 @@ def write_gif(snap, path, example="success", step_stride=4, fps=8, dpi=72):
     return path
 
 
-SNAPSHOT_VARS = ("pos", "heading", "aperture", "collision", "gripper", "end_step", "n_collisions", "phase_step")
-
-
 def _gif_maker(example):
     def make(inputs, out, config):
-        ds = io.open_dataset(inputs[0], required=SNAPSHOT_VARS)
+        ds = contracts.load_snapshots(inputs[0])
         return [write_gif(ds, out, example=example)]
 
     return make
@@ -245,10 +242,10 @@ def _gif_maker(example):
 def _register():
     from .. import figures
 
-    figures.register_figure("fig3", figures.simple(plot_snapshots, SNAPSHOT_VARS),
+    figures.register_figure("fig3", figures.simple(plot_snapshots, contracts.SNAPSHOTS),
                             help="Fig. 3 snapshots of a successful trial from snapshots.nc")
     figures.register_figure("fig3-failure", figures.simple(lambda ds, config=None: plot_snapshots(ds, "failure", config),
-                                                           SNAPSHOT_VARS),
+                                                           contracts.SNAPSHOTS),
                             help="the same for a failed trial")
     figures.register_figure("trial-gif-success", _gif_maker("success"), help="GIF of the successful trial")
     figures.register_figure("trial-gif-failure", _gif_maker("failure"), help="GIF of the failed trial")
