@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from sbotlab import book, io
+from sbotlab import book, contracts, io
 
 from conftest import REPO, copy_worktree, snakemake
 
@@ -220,10 +220,8 @@ def test_evolution_curves_keep_the_fitness_axis_within_its_range():
     from sbotlab.plots.evolution import plot_evolution_curves
 
     gens = np.arange(6)
-    evo = xr.Dataset({"best_fitness": (("run", "generation"), np.array([[1, 5, 20, 40, 60, 100.0], [0, 0, 1, 2, 3, 4.0]])),
-                      "mean_fitness": (("run", "generation"), np.zeros((2, 6))),
-                      "reached_F100": ("run", np.array([True, False]))},
-                     coords={"run": [1, 2], "generation": gens})
+    evo = contracts.EVOLUTION.build(best_fitness=[[1, 5, 20, 40, 60, 100.0], [0, 0, 1, 2, 3, 4.0]],
+                                    reached_F100=[True, False], run=[1, 2], generation=gens, other_sizes=1)
     fig = plot_evolution_curves(evo, {})
     lo, hi = fig.axes[0].get_ylim()
     assert lo == 0.0 and 100.0 < hi <= 150.0

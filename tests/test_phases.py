@@ -6,7 +6,7 @@ import pytest
 import xarray as xr
 
 from conftest import assert_figure
-from sbotlab import ctrnn, io
+from sbotlab import contracts, ctrnn, io
 from sbotlab.analyses import phases
 
 DT = 0.2
@@ -66,26 +66,12 @@ def synthetic_traces(specs):
     y = y + rng.normal(0, 0.05, y.shape).astype(np.float32)
     N = len(specs)
     steps = np.arange(STEPS)
-    return xr.Dataset(
-        {
-            "pos": (("trial", "step", "robot", "xy"), pos),
-            "heading": (("trial", "step", "robot"), heading),
-            "y": (("trial", "step", "robot", "neuron"), y),
-            "gripper": ("trial", np.array([p[4] for p in parts], np.int8)),
-            "end_step": ("trial", np.array([p[3] for p in parts], np.int32)),
-            "genotype": ("gene", np.zeros(ctrnn.GENOTYPE_LENGTH)),  # all biases 0: Z(y + bias) = Z(y)
-        },
-        coords={
-            "trial": np.arange(N),
-            "step": steps,
-            "time": ("step", steps * DT),
-            "robot": ["L", "R"],
-            "neuron": np.arange(1, 11),
-            "condition": ("trial", [s.get("condition", "asymmetric") for s in specs]),
-            "alpha": ("trial", np.zeros(N)),
-            "beta": ("trial", np.zeros(N)),
-        },
-        attrs={"noise_scale": 1.0},
+    return contracts.TRACES.build(
+        pos=pos, heading=heading, y=y, gripper=[p[4] for p in parts], end_step=[p[3] for p in parts],
+        genotype=np.zeros(ctrnn.GENOTYPE_LENGTH),  # all biases 0: Z(y + bias) = Z(y)
+        step=steps, time=steps * DT, robot=["L", "R"], neuron=np.arange(1, 11),
+        condition=[s.get("condition", "asymmetric") for s in specs], alpha=np.zeros(N), beta=np.zeros(N),
+        other_sizes=1, attrs={"noise_scale": 1.0},
     )
 
 
@@ -295,7 +281,7 @@ def test_cli_traces_phases_figures(tmp_path):
     sel = write_selection(tmp_path / "selection.nc", random_genotype(3))
     traces = tmp_path / "traces.nc"
     assert cli.main(["traces", "--selection", str(sel), "--out", str(traces), "--trials", "8", "--seed", "4"]) == 0
-    tr = io.open_dataset(traces, required=("pos", "heading", "y", "inputs", "outputs", "genotype"))
+    tr = contracts.load_traces(traces)
     assert tr.sizes["trial"] == 8 and tr.sizes["step"] == 251
     assert tr["y"].dtype == np.float32 and tr["pos"].dtype == np.float32
     assert list(tr.condition.values) == ["asymmetric"] * 4 + ["symmetric"] * 4
@@ -304,7 +290,7 @@ def test_cli_traces_phases_figures(tmp_path):
     raw.close()
     out = tmp_path / "phases.nc"
     assert cli.main(["phases", str(traces), "--out", str(out)]) == 0
-    ds = io.open_dataset(out, required=("duration", "activation", "role_accuracy", "n_success"))
+    ds = contracts.load_phases(out)
     assert ds.sizes["trial"] == 8
     figs = {k: tmp_path / "fig" / f"{k}.png" for k in ("durations", "activation", "example", "symmetry")}
     argv = ["phases-figures", str(out)] + [a for k, p in figs.items() for a in (f"--{k}", str(p))]

@@ -183,31 +183,24 @@ def test_detected_phases_of_a_recorded_trial():
 
 
 def _fake_snapshots(kinds):
-    """Two hand-made recorded trials: robots driving towards each other."""
+    """Hand-made recorded trials, built from the snapshots contract: robots driving towards each other."""
     steps = 41
     n = len(kinds)
     pos = np.zeros((n, steps, 2, 2), np.float32)
     x = np.linspace(13, 6, steps)
     pos[:, :, 0, 0], pos[:, :, 1, 0] = -x, x
     end = np.array([40 if k == "success" else 25 for k in kinds], np.int32)
-    ds = xr.Dataset(
-        {
-            "pos": (("trial", "step", "robot", "xy"), pos),
-            "heading": (("trial", "step", "robot"), np.tile(np.array([0.0, 180.0], np.float32), (n, steps, 1))),
-            "aperture": (("trial", "step", "robot"), np.ones((n, steps, 2), np.float32)),
-            "collision": (("trial", "step"), np.zeros((n, steps), bool)),
-            "gripper": ("trial", np.array([0 if k == "success" else -1 for k in kinds], np.int8)),
-            "end_step": ("trial", end),
-            "n_collisions": ("trial", np.array([0 if k == "success" else 1 for k in kinds], np.int32)),
-            "phase_step": (("trial", "phase"), np.stack([posteval.snapshot_steps(e) for e in end])),
-        },
-        coords={"trial": np.arange(n), "example": ("trial", np.array(kinds, dtype=object)),
-                "alpha": ("trial", [45.0] * n), "beta": ("trial", [90.0] * n), "distance": ("trial", [26.0] * n),
-                "phase": list(posteval.SNAPSHOT_PHASES)},
+    collision = np.zeros((n, steps), bool)
+    collision[:, 25] = [k == "failure" for k in kinds]
+    return contracts.SNAPSHOTS.build(
+        pos=pos, heading=np.tile(np.array([0.0, 180.0], np.float32), (n, steps, 1)), aperture=np.ones((n, steps, 2)),
+        collision=collision, gripper=[0 if k == "success" else -1 for k in kinds], end_step=end,
+        n_collisions=[0 if k == "success" else 1 for k in kinds],
+        phase_step=np.stack([posteval.snapshot_steps(e) for e in end]).reshape(n, len(posteval.SNAPSHOT_PHASES)),
+        example=kinds, alpha=[45.0] * n, beta=[90.0] * n, distance=[26.0] * n, robot=["L", "R"], xy=["x", "y"],
+        phase=list(posteval.SNAPSHOT_PHASES), other_sizes=1,
         attrs={"n_recorded": 10, "n_recorded_success": int("success" in kinds)},
     )
-    ds["collision"].values[:, 25] = [k == "failure" for k in kinds]
-    return ds
 
 
 def _text_of(fig):

@@ -66,22 +66,15 @@ def test_chunks_cover_the_pool_exactly_once(n, chunks):
 
 
 def fake_chunk(members, runs, gens, fitness, chunks=2, **attrs):
-    """A chunk dataset made by hand (no simulation)."""
-    n = len(members)
+    """A chunk dataset built from its contract by hand (no simulation): every member ran all 3 trials."""
     a = {"first_generation": 3, "stride": 1, "theta_n": 2, "trials_per_duplet": 1, "seed": 1, "noise_scale": 1.0,
-         "max_collisions": 20, "chunks": chunks, "n_trials": 3, "seconds_per_member": 0.5, "machine": "test"}
+         "max_collisions": 20, "chunks": chunks, "n_trials": 3, "seconds_per_member": 0.5, "machine": "test",
+         "method": "exhaustive"}
     a.update(attrs)
-    return xr.Dataset(
-        {
-            "mean_fitness": ("member", np.asarray(fitness, float)),
-            "success_rate": ("member", np.asarray(fitness, float) / 100),
-            "mean_collisions": ("member", np.zeros(n)),
-            "duplet_mean_fitness": (("member", "duplet"), np.zeros((n, 3))),
-            "duplet_success_rate": (("member", "duplet"), np.zeros((n, 3))),
-        },
-        coords={"member": list(members), "run": ("member", list(runs)), "generation": ("member", list(gens)),
-                "duplet": np.arange(3)},
-        attrs=a,
+    fitness = np.asarray(fitness, float)
+    return contracts.SELECTION_CHUNK.build(
+        sizes={"duplet": 3}, attrs=a, member=members, run=runs, generation=gens, mean_fitness=fitness,
+        success_rate=fitness / 100, trials_evaluated=np.full(len(members), 3), dropped_round=np.full(len(members), -1),
     )
 
 

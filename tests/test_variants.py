@@ -11,7 +11,7 @@ import yaml
 
 from conftest import snakemake
 from placed import placed_state
-from sbotlab import evaluate, sensors, variants, world
+from sbotlab import contracts, evaluate, sensors, variants, world
 from sbotlab.analyses import noise
 from sbotlab.analyses import variants as av
 from sbotlab.config import resolve
@@ -234,11 +234,11 @@ def test_variants_run_at_the_test_scale_and_the_chapter_renders_them(e2e_root):
     # A variant's own settings reach its jobs: the quantised variant runs one evolutionary run.
     import xarray as xr
 
-    assert xr.open_dataset(data / "variants" / "quantised" / "evolution.nc").sizes["run"] == 1
+    assert contracts.load_evolution(data / "variants" / "quantised" / "evolution.nc").sizes["run"] == 1
     # Its world is really another world: same seeds, different evolution.
     d = book.digests([data / "evolution.nc", data / "variants" / "motor_relative" / "evolution.nc"])
     assert len(set(d.values())) == 2
-    summary = xr.open_dataset(data / "variants_summary.nc")
+    summary = contracts.load_variants_summary(data / "variants_summary.nc")
     assert list(summary.variant.values) == ["baseline", *names]
     page = (e2e_root / "book" / "_build" / "test" / "html" / "sensitivity.html").read_text()
     for name in ["baseline", *names]:
@@ -247,20 +247,14 @@ def test_variants_run_at_the_test_scale_and_the_chapter_renders_them(e2e_root):
 
 
 def _traces(amplitude_deg, period_steps=10, offset_deg=20.0, ra_steps=60, end=80):
-    """One successful hand-made trial: L holds R 20 degrees off its heading and swings by +-amplitude,
-    then turns straight at R for the last steps and grips."""
-    import xarray as xr
-
+    """One successful hand-made trial, built from the traces contract: L holds R 20 degrees off its heading and
+    swings by +-amplitude, then turns straight at R for the last steps and grips."""
     steps = np.arange(251)
     t = steps * 0.2
     head_l = np.where(steps < ra_steps, offset_deg + amplitude_deg * np.sin(2 * np.pi * steps / period_steps), 0.0)
     heading = np.stack([head_l, np.full_like(head_l, 180.0)], axis=-1)[None]
     pos = np.broadcast_to(np.array([[-10.0, 0.0], [10.0, 0.0]]), (1, len(steps), 2, 2))
-    return xr.Dataset(
-        {"heading": (("trial", "step", "robot"), heading), "pos": (("trial", "step", "robot", "xy"), pos),
-         "gripper": (("trial",), np.array([0], np.int8)), "end_step": (("trial",), np.array([end]))},
-        coords={"time": ("step", t)},
-    )
+    return contracts.TRACES.build(heading=heading, pos=pos, gripper=[0], end_step=[end], time=t, other_sizes=1)
 
 
 def test_ra_diagnostics_tell_a_weak_oscillation_from_none():
