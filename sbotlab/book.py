@@ -294,7 +294,8 @@ def rerun_posteval_sample(posteval_path, selection_path, n_trials: int = 48) -> 
     trials = evaluate.make_trials(int(a["seed"]), orientations.duplets(int(a["theta_n"])), int(a["trials_per_duplet"]))
     idx = np.unique(np.linspace(0, len(trials) - 1, min(int(n_trials), len(trials))).astype(int))
     sub = trials.subset(idx)
-    res = evaluate.evaluate(contracts.chosen_genotype(sel, selection_path), sub, noise_scale=float(a.get("noise_scale", 1.0)),
+    genotype = contracts.chosen_genotype(sel, f"dataset {selection_path}")
+    res = evaluate.evaluate(genotype, sub, noise_scale=float(a.get("noise_scale", 1.0)),
                             world_overrides={"max_collisions": int(a["max_collisions"])}).isel(genotype=0)
     stored_f = pe.fitness.values[sub.duplet, sub.repeat]
     same = (

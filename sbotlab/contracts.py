@@ -399,13 +399,25 @@ _SYM0_VARS = {
     "sym0_ulp_max_abs_dy": var("", "float64", optional=True),
 }
 
+def _noise_levels(lead: str) -> tuple[dict[str, Var], dict[str, Var]]:
+    """The coordinates and the per-trial and per-level variables the noise sweep and breakdown share.
+
+    ``lead`` is the first dim: 'condition' (sweep) or 'component' (breakdown).
+    """
+    per_trial, per_level = f"{lead} noise_scale trial", f"{lead} noise_scale"
+    coords = {lead: var(lead, TEXT), "noise_scale": var("noise_scale", "float64"), "trial": var("trial", "int64")}
+    data_vars = {"F": var(per_trial, "float64"), "gripper": var(per_trial, "int8")}
+    data_vars.update({name: var(per_level, "float64")
+                      for name in ("success_rate", "mean_fitness", "gripper_L_fraction")})
+    return coords, data_vars
+
+
+_SWEEP_COORDS, _SWEEP_VARS = _noise_levels("condition")
 NOISE_SWEEP = Contract(
     "noise_sweep", "noise_sweep.nc", "success and fitness against the noise factor, per condition (sbotlab noise-sweep)",
-    coords={"condition": var("condition", TEXT), "noise_scale": var("noise_scale", "float64"),
-            "trial": var("trial", "int64")},
-    data_vars={"F": var("condition noise_scale trial", "float64"),
+    coords=_SWEEP_COORDS,
+    data_vars={**_SWEEP_VARS,
                "success": var("condition noise_scale trial", "bool"),
-               "gripper": var("condition noise_scale trial", "int8"),
                "n_collisions": var("condition noise_scale trial", "int32"),
                "end_step": var("condition noise_scale trial", "int32"),
                "alpha": var("condition trial", "float64", "degree"),
@@ -413,26 +425,19 @@ NOISE_SWEEP = Contract(
                "distance": var("condition trial", "float64", "cm"),
                "duplet": var("condition trial", "int32"),
                "repeat": var("condition trial", "int32"),
-               "mean_fitness": var("condition noise_scale", "float64"),
                "fitness_ci_low": var("condition noise_scale", "float64"),
                "fitness_ci_high": var("condition noise_scale", "float64"),
-               "success_rate": var("condition noise_scale", "float64"),
-               "gripper_L_fraction": var("condition noise_scale", "float64"),
                **_SYM0_VARS},
     attrs={"offset_deg": "float", "bootstrap_resamples": "int", "ci_level": "float", "trial_assignment": "str",
            **_SELECTION_INFO_ATTRS, "seed": "int"},
     optional_attrs={"sym0_gripper_chosen_trials": "int"},  # with the sym0_* variables
 )
 
+_BREAKDOWN_COORDS, _BREAKDOWN_VARS = _noise_levels("component")
 NOISE_BREAKDOWN = Contract(
     "noise_breakdown", "noise_breakdown.nc", "symmetric success with one noise source scaled (sbotlab noise-breakdown)",
-    coords={"component": var("component", TEXT), "noise_scale": var("noise_scale", "float64"),
-            "trial": var("trial", "int64")},
-    data_vars={"F": var("component noise_scale trial", "float64"),
-               "gripper": var("component noise_scale trial", "int8"),
-               "success_rate": var("component noise_scale", "float64"),
-               "mean_fitness": var("component noise_scale", "float64"),
-               "gripper_L_fraction": var("component noise_scale", "float64")},
+    coords=_BREAKDOWN_COORDS,
+    data_vars=_BREAKDOWN_VARS,
     attrs={"condition": "str", "components": "str", **_SELECTION_INFO_ATTRS, "seed": "int"},
 )
 

@@ -131,7 +131,8 @@ def test_checkpoint_of_other_config_is_refused(tmp_path):
     ckpt = tmp_path / "ckpt.nc"
     cfg = evolve.EvolutionConfig(seed=3, generations=8, **SMALL)
     state, history = evolve.ga.init(cfg.ga_params(), 3), evolve.History()
-    io.write_dataset(evolve._checkpoint_dataset(cfg, state, history), ckpt, seed=cfg.seed, contract=contracts.CHECKPOINT)
+    io.write_dataset(evolve._checkpoint_dataset(cfg, state, history), ckpt, seed=cfg.seed,
+                     contract=contracts.CHECKPOINT)
     other = evolve.EvolutionConfig(seed=3, generations=8, **{**SMALL, "mutation_sigma": 2.0})
     with pytest.raises(ValueError, match="mutation_sigma"):
         evolve.evolve(other, out, ckpt, log=lambda s: None)

@@ -215,12 +215,10 @@ def test_noise_sweep_outputs(e2e_root):
     from sbotlab.config import resolve
 
     cfg = resolve({"scale": "test"}, scales_dir=e2e_root / "config" / "scales")["noise"]
-    ds = xr.open_dataset(e2e_root / "data/test/noise_sweep.nc", engine="h5netcdf")
+    # the levels hold 0, so the optional sym0_* variables must be there too
+    ds = contracts.load_noise_sweep(e2e_root / "data/test/noise_sweep.nc", required=contracts.NOISE_SWEEP.data_vars)
     assert dict(ds.sizes) == {"condition": 3, "noise_scale": len(cfg["levels"]), "trial": cfg["trials"]}
     np.testing.assert_allclose(ds.noise_scale.values, sorted(cfg["levels"]))
-    for name in ("F", "success", "gripper", "alpha", "beta", "mean_fitness", "fitness_ci_low", "fitness_ci_high",
-                 "success_rate"):
-        assert name in ds
     assert ds.attrs["seed"] == cfg["seed"]
     # exact symmetry at noise 0 in the sweep itself
     assert ds["sym0_bitwise_identical_fraction"].item() == 1.0
