@@ -81,6 +81,9 @@ PROVENANCE = {"sbotlab_version": "str", "git_commit": "str", "created": "str", "
 
 @dataclass(frozen=True)
 class Contract:
+    """What one dataset holds; ``problems``/``validate`` check a dataset, ``load`` opens and checks a file,
+    ``build`` makes a dataset that meets it (test fixtures)."""
+
     name: str
     path: str  # where the workflow writes it, relative to data/<scale>/ (a glob pattern)
     doc: str
