@@ -7,7 +7,7 @@ import xarray as xr
 from PIL import Image
 
 from conftest import assert_figure
-from sbotlab import ctrnn, figures, io, orientations
+from sbotlab import contracts, ctrnn, figures, io, orientations
 from sbotlab.analyses import posteval, roles
 from sbotlab.cli import main
 
@@ -17,16 +17,10 @@ def random_genotype(seed=3):
 
 
 def write_selection(path, genotype):
-    ds = xr.Dataset(
-        {
-            "chosen_genotype": ("gene", genotype),
-            "chosen_run": ((), 4),
-            "chosen_generation": ((), 17),
-            "chosen_member": ((), 0),
-            "fallback_used": ((), True),
-        }
-    )
-    io.write_dataset(ds, path)
+    """A selection.nc built from its contract, holding ``genotype`` as the chosen controller."""
+    ds = contracts.SELECTION.build(sizes={"member": 1, "duplet": 1, "evolution_run": 1}, chosen_genotype=genotype,
+                                   chosen_run=4, chosen_generation=17, chosen_member=0, fallback_used=True)
+    io.write_dataset(ds, path, contract=contracts.SELECTION)
     return path
 
 
@@ -39,20 +33,12 @@ def synthetic_posteval(n=20, seed=0, no_success=(2,)):
     success[list(no_success)] = False
     grip_l = np.where(sym[:, None], rng.random((len(d), n)) < 0.5, True)
     gripper = np.where(success, np.where(grip_l, 0, 1), -1).astype(np.int8)
-    dims = ("duplet", "trial")
-    ds = xr.Dataset(
-        {
-            "success": (dims, success),
-            "gripper": (dims, gripper),
-            "fitness": (dims, np.where(success, 100.0, 1.0)),
-            "end_step": (dims, np.full(success.shape, 120, np.int32)),
-            "n_collisions": (dims, np.zeros(success.shape, np.int32)),
-        },
-        coords={"duplet": np.arange(len(d)), "trial": np.arange(n), "alpha": ("duplet", np.degrees(d[:, 0])),
-                "beta": ("duplet", np.degrees(d[:, 1])), "symmetric": ("duplet", sym)},
+    ds = contracts.POSTEVAL.build(
+        success=success, gripper=gripper, fitness=np.where(success, 100.0, 1.0),
+        end_step=np.full(success.shape, 120), alpha=np.degrees(d[:, 0]), beta=np.degrees(d[:, 1]), symmetric=sym,
         attrs={"theta_n": 8, "chosen_run": 4, "chosen_generation": 17, "fallback_used": 1},
     )
-    return roles.summarise(ds)
+    return contracts.POSTEVAL.validate(roles.summarise(ds))
 
 
 # ------------------------------------------------------------ pure helpers
@@ -116,7 +102,7 @@ def test_posteval_schema_and_end_criterion(selection_path, tmp_path):
     out = tmp_path / "posteval.nc"
     assert main(["posteval", "--selection", str(selection_path), "--out", str(out), "--theta-n", "2",
                  "--trials-per-duplet", "4", "--seed", "5"]) == 0
-    ds = io.open_dataset(out, required=posteval.POSTEVAL_VARS)
+    ds = contracts.load_posteval(out)
     assert ds["success"].dims == ("duplet", "trial") and ds.sizes == {"duplet": 3, "trial": 4}
     for name in ("alpha", "beta", "symmetric"):
         assert ds[name].dims == ("duplet",)
@@ -197,31 +183,24 @@ def test_detected_phases_of_a_recorded_trial():
 
 
 def _fake_snapshots(kinds):
-    """Two hand-made recorded trials: robots driving towards each other."""
+    """Hand-made recorded trials, built from the snapshots contract: robots driving towards each other."""
     steps = 41
     n = len(kinds)
     pos = np.zeros((n, steps, 2, 2), np.float32)
     x = np.linspace(13, 6, steps)
     pos[:, :, 0, 0], pos[:, :, 1, 0] = -x, x
     end = np.array([40 if k == "success" else 25 for k in kinds], np.int32)
-    ds = xr.Dataset(
-        {
-            "pos": (("trial", "step", "robot", "xy"), pos),
-            "heading": (("trial", "step", "robot"), np.tile(np.array([0.0, 180.0], np.float32), (n, steps, 1))),
-            "aperture": (("trial", "step", "robot"), np.ones((n, steps, 2), np.float32)),
-            "collision": (("trial", "step"), np.zeros((n, steps), bool)),
-            "gripper": ("trial", np.array([0 if k == "success" else -1 for k in kinds], np.int8)),
-            "end_step": ("trial", end),
-            "n_collisions": ("trial", np.array([0 if k == "success" else 1 for k in kinds], np.int32)),
-            "phase_step": (("trial", "phase"), np.stack([posteval.snapshot_steps(e) for e in end])),
-        },
-        coords={"trial": np.arange(n), "example": ("trial", np.array(kinds, dtype=object)),
-                "alpha": ("trial", [45.0] * n), "beta": ("trial", [90.0] * n), "distance": ("trial", [26.0] * n),
-                "phase": list(posteval.SNAPSHOT_PHASES)},
+    collision = np.zeros((n, steps), bool)
+    collision[:, 25] = [k == "failure" for k in kinds]
+    return contracts.SNAPSHOTS.build(
+        pos=pos, heading=np.tile(np.array([0.0, 180.0], np.float32), (n, steps, 1)), aperture=np.ones((n, steps, 2)),
+        collision=collision, gripper=[0 if k == "success" else -1 for k in kinds], end_step=end,
+        n_collisions=[0 if k == "success" else 1 for k in kinds],
+        phase_step=np.stack([posteval.snapshot_steps(e) for e in end]).reshape(n, len(posteval.SNAPSHOT_PHASES)),
+        example=kinds, alpha=[45.0] * n, beta=[90.0] * n, distance=[26.0] * n, robot=["L", "R"], xy=["x", "y"],
+        phase=list(posteval.SNAPSHOT_PHASES), other_sizes=1,
         attrs={"n_recorded": 10, "n_recorded_success": int("success" in kinds)},
     )
-    ds["collision"].values[:, 25] = [k == "failure" for k in kinds]
-    return ds
 
 
 def _text_of(fig):
@@ -318,7 +297,7 @@ def test_register_figure_for_other_stages(tmp_path):
 @pytest.mark.slow
 def test_posteval_outputs_e2e(e2e_root):
     cfg = io.dataset_config(io.open_dataset(e2e_root / "data/test/selection.nc"))["posteval"]
-    ds = io.open_dataset(e2e_root / "data/test/posteval.nc", required=posteval.POSTEVAL_VARS)
+    ds = contracts.load_posteval(e2e_root / "data/test/posteval.nc")
     assert ds.sizes["duplet"] == 36 and ds.sizes["trial"] == cfg["trials_per_duplet"]
     assert int(ds["symmetric"].sum()) == 8
     assert ds.attrs["seed"] == cfg["seed"]
