@@ -411,7 +411,7 @@ def robot_test_rows(data_dir) -> list[Row]:
     """The scorecard's rows shown in the chapter on this stage (Table 1 in simulation)."""
     from .analyses import robot_tests as rt
 
-    ds = _open(Path(data_dir) / "robot_tests.nc", required=("outcome", "success_attempt", "attempt_kind"))
+    ds = contracts.load_robot_tests(Path(data_dir) / "robot_tests.nc")
     # Only the conditions that simulate a row of Table 1 are judged against it.
     if "condition_table1" in ds.coords:
         ds = ds.isel(condition=np.flatnonzero(ds.condition_table1.values != ""))

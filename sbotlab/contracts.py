@@ -550,9 +550,57 @@ VARIANTS_SUMMARY = Contract(
     attrs={"ratio_of_asymmetric": "float"},
 )
 
+_TRIAL = "condition duplet trial"
+_SWEEP_TRIAL = "strength duplet trial"
+ROBOT_TESTS = Contract(
+    "robot_tests", "robot_tests.nc",
+    "the real-robot test protocol (Table 1) on the chosen controller, per condition and sweep strength "
+    "(sbotlab robot-tests)",
+    coords={
+        "condition": var("condition", TEXT),
+        "condition_distance": var("condition", "float64", "cm"),
+        "condition_profile": var("condition", TEXT),
+        "condition_table1": var("condition", TEXT),
+        "condition_reposition_gap": var("condition", "float64", "cm"),
+        **_DUPLET_COORDS,
+        "trial": var("trial", "int64"),
+        "attempt": var("attempt", "int64"),
+        "strength": var("strength", "float64"),
+        "example": var("example", TEXT),
+        "step": var("step", "int64"),
+    },
+    data_vars={
+        "outcome": var(_TRIAL, "int8"),
+        "gripper": var(_TRIAL, "int8"),
+        "attempts": var(_TRIAL, "int16", "1"),
+        "success_attempt": var(_TRIAL, "int16", "1"),
+        "end_step": var(_TRIAL, "int32", "1"),
+        "time_to_connection": var(_TRIAL, "float64", "s"),
+        "time_out_of_range": var(_TRIAL, "float64", "s"),
+        "n_collisions": var(_TRIAL, "int32", "1"),
+        "attempt_kind": var(_TRIAL + " attempt", "int8"),
+        "attempt_start": var(_TRIAL + " attempt", "int32", "1"),
+        "attempt_end": var(_TRIAL + " attempt", "int32", "1"),
+        "ra_before": var(_TRIAL + " attempt", "int8"),
+        "sweep_outcome": var(_SWEEP_TRIAL, "int8"),
+        "sweep_success_attempt": var(_SWEEP_TRIAL, "int16", "1"),
+        "sweep_attempts": var(_SWEEP_TRIAL, "int16", "1"),
+        "sweep_attempt_kind": var(_SWEEP_TRIAL + " attempt", "int8"),
+        "example_pos": var("example step robot xy", "float32", "cm"),
+        "example_heading": var("example step robot", "float32", "degree"),
+        "example_aperture": var("example step robot", "float32", "1"),
+        "example_collision": var("example step", "bool"),
+        **{f"example_{k}": var("example", "int32")
+           for k in ("condition_index", "duplet", "trial", "gripper", "end_step")},
+    },
+    attrs={"time_cap_steps": "int", "lost_steps": "int", "attempt_gap_cm": "float", "release_gap_cm": "float",
+           "dt_s": "float", "sweep_profile": "str", "sweep_distance_cm": "float", "profiles": "str",
+           **_SELECTION_INFO_ATTRS, "seed": "int"},
+)
+
 CONTRACTS: dict[str, Contract] = {c.name: c for c in (
     RUN, CHECKPOINT, EVOLUTION, SELECTION_CHUNK, SELECTION, POSTEVAL, SNAPSHOTS, NOISE_SWEEP, NOISE_BREAKDOWN,
-    TRACES, PHASES, POOL_ROLES, VARIANTS_SUMMARY,
+    TRACES, PHASES, POOL_ROLES, VARIANTS_SUMMARY, ROBOT_TESTS,
 )}
 
 
@@ -605,3 +653,4 @@ load_traces = TRACES.load
 load_phases = PHASES.load
 load_pool_roles = POOL_ROLES.load
 load_variants_summary = VARIANTS_SUMMARY.load
+load_robot_tests = ROBOT_TESTS.load

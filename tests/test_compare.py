@@ -184,11 +184,10 @@ def _robot_tests(first=252, recovered=105):
     attempt = np.zeros((4, n), np.int16)
     attempt[:, :first], attempt[:, first:first + recovered] = 1, 2
     shape = lambda a: a.reshape((4, 36, 10) + a.shape[2:])  # noqa: E731
-    d3, d4 = ("condition", "duplet", "repeat"), ("condition", "duplet", "repeat", "attempt")
-    return xr.Dataset({"outcome": (d3, shape(outcome)), "success_attempt": (d3, shape(attempt)),
-                       "attempt_kind": (d4, shape(kind)), "ra_before": (d4, np.ones_like(shape(kind)))},
-                      coords={"condition": ["sim-G25", "sim-G30", "sim-B30", "sim-R30"],
-                              "condition_table1": ("condition", ["G25", "G30", "B30", "R30"])})
+    return contracts.ROBOT_TESTS.build(
+        other_sizes=2, outcome=shape(outcome), success_attempt=shape(attempt), attempt_kind=shape(kind),
+        ra_before=np.ones_like(shape(kind)), condition=["sim-G25", "sim-G30", "sim-B30", "sim-R30"],
+        condition_table1=["G25", "G30", "B30", "R30"])
 
 
 def _verdicts(data_dir):

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from sbotlab import compare, config, paper, protocol, world
+from sbotlab import compare, config, contracts, paper, protocol, world
 from sbotlab.analyses import robot_tests as rt
 
 KIND = {k: i for i, k in enumerate(protocol.ATTEMPT_KINDS)}
@@ -112,10 +112,9 @@ def _dataset():
     outcome[1, 2, 0] = OUTCOME["failure"]
     outcome[1, 2, 1] = OUTCOME["unresolved"]
     success_attempt = np.where(outcome == 0, (kinds != N).sum(-1), 0)
-    d3, d4 = ("condition", "duplet", "repeat"), ("condition", "duplet", "repeat", "attempt")
-    return xr.Dataset({"outcome": (d3, outcome), "success_attempt": (d3, success_attempt),
-                       "attempt_kind": (d4, kinds), "ra_before": (d4, ra)},
-                      coords={"condition": ["a", "b"]})
+    return contracts.ROBOT_TESTS.build(other_sizes=2, outcome=outcome, success_attempt=success_attempt,
+                                       attempt_kind=kinds, ra_before=ra, condition=["a", "b"],
+                                       condition_table1=["G25", "G30"])
 
 
 def test_table_counts_attempts_and_their_inaccuracies():
@@ -137,19 +136,20 @@ def test_scorecard_rows_judge_the_tables(tmp_path):
     from sbotlab import io
 
     ds = _dataset()
-    io.write_dataset(ds, tmp_path / "robot_tests.nc")
+    io.write_dataset(ds, tmp_path / "robot_tests.nc", contract=contracts.ROBOT_TESTS)
     rows = compare.robot_test_rows(tmp_path)
     assert [r.chapter for r in rows] == ["robot_tests"] * 3
     # 6 trials per condition: too few for a verdict
     assert all(r.verdict.status == compare.NOT_COMPARABLE for r in rows)
-    big = xr.concat([ds] * 10, dim="duplet")  # 60 trials per condition: 40 first-attempt successes = 67 %
-    io.write_dataset(big, tmp_path / "robot_tests.nc")
+    big = xr.concat([ds] * 10, dim="duplet", data_vars="minimal", coords="minimal", compat="override")  # 60 trials per condition: 40 first-attempt successes = 67 %
+    io.write_dataset(big, tmp_path / "robot_tests.nc", contract=contracts.ROBOT_TESTS)
     first, recovered, connected = compare.robot_test_rows(tmp_path)
     assert first.verdict.status == compare.REPRODUCED  # 67 % in both conditions, inside 58-81 %
     assert "20 of 30" in recovered.build and recovered.verdict.status == compare.NOT_REPRODUCED
     assert "100 of 120" in connected.build and connected.verdict.status == compare.NOT_REPRODUCED
     # a condition that simulates no row of Table 1 is not judged against it
-    io.write_dataset(big.assign_coords(condition_table1=("condition", ["G25", ""])), tmp_path / "robot_tests.nc")
+    io.write_dataset(big.assign_coords(condition_table1=("condition", ["G25", ""])), tmp_path / "robot_tests.nc",
+                     contract=contracts.ROBOT_TESTS)
     first, recovered, connected = compare.robot_test_rows(tmp_path)
     assert "20 of 20" in recovered.build and recovered.verdict.status == compare.REPRODUCED
     assert "60 of 60" in connected.build
@@ -176,10 +176,10 @@ def test_stage_writes_the_dataset_and_the_chapter_shows_it(e2e_root):
     from sbotlab import io
     from conftest import assert_figure
 
-    ds = io.open_dataset(e2e_root / "data/test/robot_tests.nc")
+    ds = contracts.load_robot_tests(e2e_root / "data/test/robot_tests.nc")
     cfg = io.dataset_config(ds)["robot_tests"]
     assert list(ds.condition.values)[:4] == ["sim-G25", "sim-G30", "sim-B30", "sim-R30"], "Table 1's row order"
-    expected = {"duplet": 36, "repeat": cfg["trials_per_duplet"], "attempt": cfg["max_attempts"],
+    expected = {"duplet": 36, "trial": cfg["trials_per_duplet"], "attempt": cfg["max_attempts"],
                 "strength": len(cfg["sweep"]["strengths"])}
     assert {k: ds.sizes[k] for k in expected} == expected
     for name in ("outcome", "attempt_kind", "ra_before"):

@@ -28,7 +28,7 @@ and ``profile_world(profile, strength)`` scales each perturbation from the
 nominal value (strength 0) through the profile (1) and beyond.  The sweep runs
 one profile at ``robot_tests.sweep.strengths`` at 30 cm.
 
-``robot_tests.nc`` (dims condition, duplet, repeat, attempt; strength for the
+``robot_tests.nc`` (dims condition, duplet, trial, attempt; strength for the
 sweep; example and step for the two animated examples) holds every trial's
 outcome, attempts, the attempt of success, each attempt's kind (I1, I2,
 success) and whether a new RA-phase came before it, the time to connection,
@@ -48,9 +48,9 @@ import json
 import numpy as np
 import xarray as xr
 
-from .. import evaluate, orientations, paper, protocol
+from .. import contracts, evaluate, orientations, paper, protocol
 from ..cli import UsageError, check_seed, load_workflow_config, writable_output
-from ..io import open_dataset, write_dataset
+from ..io import write_dataset
 from .noise import load_chosen_genotype
 from .phases import PhaseRule, oscillating, turning_rate
 
@@ -131,13 +131,13 @@ def ra_before_attempts(res: protocol.Result, dt: float, rule: PhaseRule = PhaseR
 
 
 def _grid(a, n_duplets: int):
-    """(N, ...) trial-major arrays (duplet-major, repeat-minor) -> (duplet, repeat, ...)."""
+    """(N, ...) arrays in make_trials' order (duplet-major, repeat-minor) -> (duplet, trial, ...)."""
     a = np.asarray(a)
     return a.reshape((n_duplets, -1) + a.shape[1:])
 
 
 def trial_measures(res: protocol.Result, dt: float, n_duplets: int) -> dict:
-    """The per-trial variables of one condition, shaped (duplet, repeat[, attempt])."""
+    """The per-trial variables of one condition, shaped (duplet, trial[, attempt])."""
     success = res.outcome == protocol.OUTCOMES.index("success")
     kinds = res.kind
     success_attempt = np.where(success, res.attempts, 0)
@@ -219,11 +219,11 @@ def robot_tests(genotype, cfg: dict, seed: int) -> xr.Dataset:
         m = trial_measures(res, dt, len(duplets))
         sweep_data.append({k: m[k] for k in SWEEP_VARS})
 
-    d3, d4 = ("condition", "duplet", "repeat"), ("condition", "duplet", "repeat", "attempt")
+    d3, d4 = ("condition", "duplet", "trial"), ("condition", "duplet", "trial", "attempt")
     variables = {k: ((d4 if v.ndim == 4 else d3), v, VARIABLE_ATTRS[k]) for k, v in data.items()}
     for k in SWEEP_VARS:
         v = np.stack([s[k] for s in sweep_data])
-        dims = ("strength", "duplet", "repeat") + (("attempt",) if v.ndim == 4 else ())
+        dims = ("strength", "duplet", "trial") + (("attempt",) if v.ndim == 4 else ())
         variables[f"sweep_{k}"] = (dims, v, {**VARIABLE_ATTRS[k], "long_name": "sweep: " + VARIABLE_ATTRS[k]["long_name"]})
     ds = xr.Dataset(
         variables,
@@ -243,7 +243,7 @@ def robot_tests(genotype, cfg: dict, seed: int) -> xr.Dataset:
             "alpha": ("duplet", np.degrees(duplets[:, 0]), {"units": "degree", "long_name": "orientation of s-bot L"}),
             "beta": ("duplet", np.degrees(duplets[:, 1]), {"units": "degree", "long_name": "orientation of s-bot R"}),
             "symmetric": ("duplet", orientations.is_symmetric(duplets), {"long_name": "alpha == beta"}),
-            "repeat": ("repeat", np.arange(n_rep)),
+            "trial": ("trial", np.arange(n_rep), {"long_name": "trial of the duplet (its repeat in the key)"}),
             "attempt": ("attempt", np.arange(1, rule.max_attempts + 1), {"long_name": "grip attempt number"}),
             "strength": ("strength", strengths, {"long_name": f"strength of the perception profile "
                                                               f"{sweep['profile']!r} (0 nominal, 1 as defined)"}),
@@ -257,7 +257,7 @@ def robot_tests(genotype, cfg: dict, seed: int) -> xr.Dataset:
 
 
 def pick_example(ds: xr.Dataset, kind: str):
-    """(condition, duplet, repeat) of a trial whose first attempt failed as ``kind`` and that then connected; None if none.
+    """(condition, duplet, trial) of a trial whose first attempt failed as ``kind`` and that then connected; None if none.
 
     Among such trials, the one connecting at the fewest attempts, then the earliest, then the first in the dataset.
     """
@@ -281,13 +281,13 @@ def example_traces(genotype, ds: xr.Dataset, results: dict) -> xr.Dataset:
     heading = np.full((len(EXAMPLES), n_steps, 2), np.nan, np.float32)
     aperture = np.full((len(EXAMPLES), n_steps, 2), np.nan, np.float32)
     collision = np.zeros((len(EXAMPLES), n_steps), bool)
-    meta = {k: np.full(len(EXAMPLES), -1, np.int32) for k in ("condition_index", "duplet", "repeat", "gripper", "end_step")}
+    meta = {k: np.full(len(EXAMPLES), -1, np.int32) for k in ("condition_index", "duplet", "trial", "gripper", "end_step")}
     for e, (kind, p) in enumerate(picks):
         if p is None:
             continue
         c, d, r = p
         trials, rule, world, res = results[str(ds.condition.values[c])]
-        row = d * ds.sizes["repeat"] + r
+        row = d * ds.sizes["trial"] + r
         end = int(res.end_step[row])
         again, frames = protocol.run_frames(genotype, trials.subset([row]), rule, world)
         if int(again.end_step[0]) != end or int(again.gripper[0]) != int(res.gripper[row]):
@@ -423,7 +423,7 @@ def run(args):
     genotype, info = load_chosen_genotype(args.selection)
     ds = robot_tests(genotype, cfg, int(cfg["seed"]))
     ds.attrs.update({f"selection_{k}": v for k, v in info.items()})
-    write_dataset(ds, out, config=config, seed=int(cfg["seed"]))
+    write_dataset(ds, out, config=config, seed=int(cfg["seed"]), contract=contracts.ROBOT_TESTS)
     for row in table(ds):
         n = row["trials"]
         print(f"{row['condition']:>8}: 1st {row['1st']}/{n}, 2nd {row['2nd']}, 3rd {row['3rd']}, later {row['later']}, "
@@ -447,8 +447,7 @@ def run_figures(args):
     from ..plots.common import save_figure
     from ..plots.trial import write_gif
 
-    ds = open_dataset(args.robot_tests, required=("outcome", "success_attempt", "attempt_kind", "sweep_outcome",
-                                                  "example_pos"))
+    ds = contracts.load_robot_tests(args.robot_tests)
     config = dataset_config(ds)
     for path in (*save_figure(plot.plot_attempts(ds, config), args.attempts),
                  *save_figure(plot.plot_sweep(ds, config), args.sweep)):
