@@ -7,8 +7,9 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-import numpy as np
+import jax
 import jax.numpy as jnp
+import numpy as np
 
 N_INPUTS = 11
 N_HIDDEN = 10
@@ -105,7 +106,8 @@ def _matvec(x, w):
     axis = x.ndim - n_batch - 1
     acc = None
     for j in range(w.shape[0]):
-        term = jnp.expand_dims(jnp.take(x, j, axis=axis), axis) * w[j]
+        # A static slice: jnp.take would add a (never taken) out-of-bounds NaN select per element.
+        term = jax.lax.index_in_dim(x, j, axis, keepdims=True) * w[j]
         acc = term if acc is None else acc + term
     return acc
 

@@ -11,6 +11,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ._xla import materialise
+
 N_SECTORS = 8
 SECTOR_WIDTH = 2.0 * jnp.pi / N_SECTORS
 TWO_PI = 2.0 * jnp.pi
@@ -55,6 +57,24 @@ def relative(pos, head):
     return jax.lax.optimization_barrier((forward, left, distance, bearing))
 
 
+# XLA's CPU code divides by the sector width as a multiply by this reciprocal.
+_INV_SECTOR_WIDTH = np.float32(1.0) / np.float32(SECTOR_WIDTH)
+
+
+def _within_sector(angle, sector):
+    """angle * (1 / sector width) - sector, rounded once (a fused multiply-subtract).
+
+    XLA's CPU code fused this multiply-subtract when the camera was computed
+    inside the network's kernel; written out, the result no longer depends on
+    how XLA splits the step into kernels.  Exact in float64: the product of
+    two float32 numbers has at most 48 significant bits and the difference
+    lies within (-1, 1.01), so the only rounding is the final one to float32.
+    """
+    with jax.enable_x64(True):
+        exact = angle.astype(jnp.float64) * np.float64(_INV_SECTOR_WIDTH) - sector.astype(jnp.float64)
+        return exact.astype(jnp.float32)
+
+
 def camera(distance, bearing, radius, camera_range, dist_noise, angle_noise):
     """The 8 normalised camera readings for each robot, shape (2, 8, *batch).
 
@@ -79,13 +99,14 @@ def camera(distance, bearing, radius, camera_range, dist_noise, angle_noise):
     angle = jnp.where(angle >= TWO_PI, angle - TWO_PI, angle)
     position = angle / SECTOR_WIDTH
     sector = jnp.clip(jnp.floor(position), 0, N_SECTORS - 1).astype(jnp.int32)
-    within = position - sector  # in [0, 1)
+    within = _within_sector(angle, sector)  # in [0, 1)
     lower_side = within < 0.5
     neighbour = jnp.where(lower_side, sector - 1, sector + 1) % N_SECTORS
     to_boundary = jnp.where(lower_side, within, 1.0 - within) * SECTOR_WIDTH
     # to_boundary < asin(R / d), the blob's half-width, written without asin
     # (a slow scalar call): to_boundary <= 22.5 deg, where sin is monotonic.
     spills = jnp.sin(to_boundary) * distance < radius
+    reading, sector, neighbour, spills = materialise((reading, sector, neighbour, spills))
 
     # Arrays are (robot, *batch); the sector axis goes second.
     idx = jnp.arange(N_SECTORS).reshape((1, N_SECTORS) + (1,) * (sector.ndim - 1))

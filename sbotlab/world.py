@@ -25,6 +25,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from . import ctrnn, paper, sensors
+from ._xla import materialise
 
 DEG = np.pi / 180.0
 
@@ -216,7 +217,7 @@ def move(w: WorldParams, pos, head, z_left, z_right):
     speed = 0.5 * (v_left + v_right)
     turn = (v_right - v_left) / w.wheel_base * w.dt
     new_pos = pos + (speed * w.dt)[:, None] * head
-    c, s = jnp.cos(turn), jnp.sin(turn)
+    c, s = materialise((jnp.cos(turn), jnp.sin(turn)))  # else computed once per output component
     hx = c * head[:, 0] - s * head[:, 1]
     hy = s * head[:, 0] + c * head[:, 1]
     norm = jnp.sqrt(hx * hx + hy * hy)
@@ -232,6 +233,7 @@ def step(params: Params, state: State, key):
     w = params.world
     noise = uniform_noise(key, (2, 4), state.t)
     inputs, gs, before = perceive(w, state, noise)
+    inputs = materialise(inputs)  # else recomputed per hidden neuron inside the network
     # Barriers keep XLA from fusing (and so recomputing) the network and the
     # move into each of their many consumers.
     y, outputs = jax.lax.optimization_barrier(ctrnn.step(params.net, state.y, inputs, w.dt))
