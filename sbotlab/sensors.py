@@ -106,6 +106,7 @@ def camera(distance, bearing, radius, camera_range, dist_noise, angle_noise):
     # to_boundary < asin(R / d), the blob's half-width, written without asin
     # (a slow scalar call): to_boundary <= 22.5 deg, where sin is monotonic.
     spills = jnp.sin(to_boundary) * distance < radius
+    # Computed once: fused into the one-hot below, the chain (sin included) would run once per sector.
     reading, sector, neighbour, spills = materialise((reading, sector, neighbour, spills))
 
     # Arrays are (robot, *batch); the sector axis goes second.

@@ -234,8 +234,9 @@ def step(params: Params, state: State, key):
     noise = uniform_noise(key, (2, 4), state.t)
     inputs, gs, before = perceive(w, state, noise)
     inputs = materialise(inputs)  # else recomputed per hidden neuron inside the network
-    # Barriers keep XLA from fusing (and so recomputing) the network and the
-    # move into each of their many consumers.
+    # The barriers below do not stop XLA's CPU fusion from recomputing a value
+    # in each consumer (materialise does); they are kept because removing
+    # them moves kernel boundaries, which can change how results round.
     y, outputs = jax.lax.optimization_barrier(ctrnn.step(params.net, state.y, inputs, w.dt))
 
     motor = motor_commands(w, outputs[:, :2], noise[:, 2:4])

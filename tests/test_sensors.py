@@ -165,3 +165,44 @@ def test_vectorised_atan2_matches_numpy():
     nz = y != 0
     mirrored = np.asarray(sensors.atan2(jnp.asarray(-y[nz]), jnp.asarray(x[nz])))
     np.testing.assert_array_equal(mirrored, -got[nz].astype(np.float32))
+
+
+def test_within_sector_is_one_rounding_of_the_exact_offset():
+    # The offset feeds the spill test, whose threshold a trial can sit within 1e-6 of: it must be
+    # the single-rounding (fused multiply-subtract) value wherever XLA puts the kernel boundaries.
+    import jax
+
+    rng = np.random.default_rng(3)
+    angle = rng.uniform(0.0, 2 * np.pi, 20000).astype(np.float32)
+    inv = np.float32(1.0) / np.float32(sensors.SECTOR_WIDTH)
+    sector = np.clip(np.floor(angle * inv), 0, sensors.N_SECTORS - 1).astype(np.int32)
+    exact = (angle.astype(np.float64) * np.float64(inv) - sector).astype(np.float32)
+    twice_rounded = (angle * inv).astype(np.float32) - sector.astype(np.float32)
+    got = np.asarray(jax.jit(sensors._within_sector)(jnp.asarray(angle), jnp.asarray(sector)))
+    assert got.dtype == np.float32
+    np.testing.assert_array_equal(got, exact)
+    assert np.any(got != twice_rounded)  # the check can tell the two roundings apart
+    assert np.all((got > -1e-6) & (got < 1.0 + 1e-6))
+
+
+def test_materialise_returns_its_values_through_a_kernel_boundary():
+    import jax
+
+    from sbotlab._xla import materialise
+
+    def f(x, n):
+        s = jnp.sin(x) * x
+        v, k = materialise((s, n + 1))
+        return v[:, None] * jnp.ones((1, 8)), k
+
+    x = jnp.asarray(np.array([0.0, -1.5, np.nan, np.inf, 3.0], np.float32))
+    v, k = jax.jit(f)(x, jnp.int32(4))
+    np.testing.assert_array_equal(np.asarray(v), np.asarray((jnp.sin(x) * x)[:, None] * jnp.ones((1, 8))))
+    assert int(k) == 5
+    # A NaN first element (the one the predicate reads): the values still pass through, not zeros.
+    y = x[2:]
+    v2, _ = jax.jit(f)(y, jnp.int32(0))
+    np.testing.assert_array_equal(np.asarray(v2)[:, 0], np.asarray(jnp.sin(y) * y))
+    assert np.isnan(np.asarray(v2)[0, 0]) and np.asarray(v2)[2, 0] != 0.0
+    # XLA keeps the conditional (a folded one would let the producer be fused and recomputed).
+    assert "conditional" in jax.jit(f).lower(x, jnp.int32(4)).compile().as_text()
