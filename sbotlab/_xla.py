@@ -15,8 +15,14 @@ def materialise(values):
     ``optimization_barrier`` does not prevent that here; the operands of a
     conditional are always materialised.  The predicate holds for every value
     (x == x fails only for NaN, x != x holds only for NaN), so the identity
-    branch always runs, but XLA cannot fold it away.
+    branch always runs, but XLA cannot fold it away.  On other platforms
+    (a GPU) the values pass unchanged: a conditional there reads its
+    predicate back to the host.
     """
+    return jax.lax.platform_dependent(values, cpu=_through_conditional, default=lambda v: v)
+
+
+def _through_conditional(values):
     leaf = next(x for x in jax.tree.leaves(values) if jnp.issubdtype(jnp.asarray(x).dtype, jnp.floating))
     first = jnp.ravel(leaf)[0]
     always = (first == first) | (first != first)
