@@ -55,7 +55,7 @@ from . import ctrnn, evaluate, sensors, world
 OUTCOMES = ("success", "failure", "unresolved")  # outcome codes 0, 1, 2
 ATTEMPT_KINDS = ("none", "I1", "I2", "success")  # attempt_kind codes 0..3
 NO_COLLISION_LIMIT = 2**30  # a collision count no trial reaches
-ROWS_PER_CALL = 512  # trials per compiled call: a multiple of evaluate.PAD_MULTIPLE
+ROWS_PER_CALL = 512  # the most trials per compiled call: a multiple of evaluate.PAD_MULTIPLE
 
 
 class ProtocolRule(NamedTuple):
@@ -203,6 +203,11 @@ class Result(NamedTuple):
     distance: np.ndarray  # (N, time_cap + 1) cm, centre to centre
 
 
+def padded_rows(n: int) -> int:
+    """Rows one call of ``n`` trials (at most ROWS_PER_CALL) computes: ``n`` rounded up to evaluate.PAD_MULTIPLE."""
+    return -(-int(n) // evaluate.PAD_MULTIPLE) * evaluate.PAD_MULTIPLE
+
+
 def rollout(params: world.Params, state: world.State, key, rule: ProtocolRule):
     """Run ``state`` on under the protocol for ``rule.time_cap`` steps (frozen once a trial ends).
 
@@ -273,8 +278,8 @@ def _run(genotype, trials, rule, world_overrides, noise_scale, frames: bool):
     parts, frame_parts = [], []
     for start in range(0, len(trials), ROWS_PER_CALL):
         stop = min(start + ROWS_PER_CALL, len(trials))
-        # Every call has the same padded size: one compiled program for every trial count.
-        res = _run_rows(net, *(evaluate._pad(c[start:stop], ROWS_PER_CALL) for c in cols), w_tree, rule)
+        # Padded to a multiple of PAD_MULTIPLE rows (bitwise the same rows in any batch); few distinct sizes compile.
+        res = _run_rows(net, *(evaluate._pad(c[start:stop], padded_rows(stop - start)) for c in cols), w_tree, rule)
         gripper, t, n_col, m, fr = jax.tree.map(np.asarray, res)
         n = stop - start
         # frames are (steps, ..., batch): trial axis first, then steps

@@ -61,7 +61,7 @@ KIND_FLAGS = {"flag_values": np.arange(len(protocol.ATTEMPT_KINDS), dtype=np.int
               "flag_meanings": " ".join(protocol.ATTEMPT_KINDS)}
 EXAMPLES = ("I1", "I2")  # recoveries animated in the chapter: a first attempt of this kind, then a grip
 SWEEP_DISTANCE = 30.0  # cm: the sweep's tests start as B30 and R30 do
-GIF_FRAMES = 150
+GIF_FRAMES = 80
 
 
 # ---------------------------------------------------------------- conditions
