@@ -126,12 +126,10 @@ def job_trials(rule: str, config: dict, pooled_runs: int, racing_fraction: float
     if rule == "phases":
         return int(ph["trials"])
     if rule == "robot_tests":  # each condition and each sweep strength on Theta_8 x trials_per_duplet, padded
-        from .protocol import ROWS_PER_CALL, padded_rows  # imported here: protocol imports jax
+        from .protocol import computed_rows  # imported here: protocol imports jax
 
         rt = config["robot_tests"]
-        n = _pairs(paper.ROBOT_TEST_THETA_N) * int(rt["trials_per_duplet"])
-        full, rest = divmod(n, ROWS_PER_CALL)
-        rows = full * ROWS_PER_CALL + (padded_rows(rest) if rest else 0)
+        rows = computed_rows(_pairs(paper.ROBOT_TEST_THETA_N) * int(rt["trials_per_duplet"]))
         return (len(rt["conditions"]) + len(rt["sweep"]["strengths"])) * rows
     return 0.0  # recording a handful of trials: start-up and compilation dominate
 

@@ -208,6 +208,12 @@ def padded_rows(n: int) -> int:
     return -(-int(n) // evaluate.PAD_MULTIPLE) * evaluate.PAD_MULTIPLE
 
 
+def computed_rows(n: int) -> int:
+    """Rows :func:`run` computes for ``n`` trials: calls of ROWS_PER_CALL, the last one padded."""
+    full, rest = divmod(int(n), ROWS_PER_CALL)
+    return full * ROWS_PER_CALL + (padded_rows(rest) if rest else 0)
+
+
 def rollout(params: world.Params, state: world.State, key, rule: ProtocolRule):
     """Run ``state`` on under the protocol for ``rule.time_cap`` steps (frozen once a trial ends).
 

@@ -139,7 +139,6 @@ def _grid(a, n_duplets: int):
 def trial_measures(res: protocol.Result, dt: float, n_duplets: int) -> dict:
     """The per-trial variables of one condition, shaped (duplet, trial[, attempt])."""
     success = res.outcome == protocol.OUTCOMES.index("success")
-    kinds = res.kind
     success_attempt = np.where(success, res.attempts, 0)
     return {
         "outcome": _grid(res.outcome, n_duplets),
@@ -150,7 +149,7 @@ def trial_measures(res: protocol.Result, dt: float, n_duplets: int) -> dict:
         "time_to_connection": _grid(np.where(success, res.end_step * dt, np.nan), n_duplets),
         "time_out_of_range": _grid(res.out_of_range * dt, n_duplets),
         "n_collisions": _grid(res.n_collisions.astype(np.int32), n_duplets),
-        "attempt_kind": _grid(kinds, n_duplets),
+        "attempt_kind": _grid(res.kind, n_duplets),
         "attempt_start": _grid(res.start, n_duplets),
         "attempt_end": _grid(res.end, n_duplets),
         "ra_before": _grid(ra_before_attempts(res, dt), n_duplets),
@@ -338,14 +337,14 @@ def as_snapshots(ds: xr.Dataset, kind: str) -> xr.Dataset:
 # ---------------------------------------------------------------- summaries (the chapter's tables)
 
 
-def table(ds: xr.Dataset, prefix: str = "") -> list[dict]:
+def table(ds: xr.Dataset) -> list[dict]:
     """Table 1's columns for each condition: successes per attempt (1st, 2nd, 3rd, later) with the
     kinds of the failed attempts before them, failures and unresolved trials (counts)."""
     rows = []
     for c in range(ds.sizes["condition"]):
-        outcome = ds[prefix + "outcome"].values[c].ravel()
-        att = ds[prefix + "success_attempt"].values[c].ravel()
-        kinds = ds[prefix + "attempt_kind"].values[c].reshape(len(outcome), -1)
+        outcome = ds.outcome.values[c].ravel()
+        att = ds.success_attempt.values[c].ravel()
+        kinds = ds.attempt_kind.values[c].reshape(len(outcome), -1)
         row = {"condition": str(ds.condition.values[c]), "trials": len(outcome)}
         for k, label in ((1, "1st"), (2, "2nd"), (3, "3rd")):
             sel = att == k
