@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 from sbotlab import config, evolve, io
-from sbotlab.bench import cpu_model
+from sbotlab.machine import cpu_model
 
 ROOT = Path(__file__).resolve().parents[1]
 

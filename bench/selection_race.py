@@ -30,6 +30,7 @@ def main(argv=None) -> int:
 
     from sbotlab import config as cfg
     from sbotlab.analyses import selection
+    from sbotlab.analyses.trials import theta_trials
 
     root = Path(__file__).resolve().parents[1]
     sel = cfg.resolve({"scale": args.scale}, scales_dir=root / "config" / "scales")["selection"]
@@ -46,7 +47,7 @@ def main(argv=None) -> int:
     # The exhaustive chunk job also runs its first batch once untimed (a warm-up that keeps compilation
     # out of its per-member timing); at small pools that is a large share, so time it without as well.
     pool = selection.pool_members(evo, sel["first_generation"], sel["stride"])
-    full_set, d = selection.selection_trials(sel["theta_n"], sel["trials_per_duplet"], sel["seed"])
+    full_set, d = theta_trials(sel["theta_n"], sel["trials_per_duplet"], sel["seed"])
     for _ in range(2):
         t0, c0 = time.perf_counter(), time.process_time()
         selection.evaluate_members(pool["genotype"].values, full_set, len(d), warmup=False)
@@ -61,7 +62,7 @@ def main(argv=None) -> int:
     from sbotlab import evaluate
 
     genotype = selection.pool_members(evo, sel["first_generation"], sel["stride"])["genotype"].values[[best]]
-    full_trials = selection.selection_trials(sel["theta_n"], sel["trials_per_duplet"], sel["seed"])[0]
+    full_trials = theta_trials(sel["theta_n"], sel["trials_per_duplet"], sel["seed"])[0]
     F = evaluate.evaluate(genotype, full_trials,
                           world_overrides={"max_collisions": int(ex.attrs["max_collisions"])})["F"].values[0]
     assert F.mean() == mf[best]

@@ -33,23 +33,7 @@ from . import _jaxsetup  # noqa: F401
 import jax
 
 from . import ctrnn, evaluate, orientations, paper
-
-
-def cpu_model() -> str:
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.lower().startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
-def device_description() -> str:
-    d = jax.devices()[0]
-    kind = getattr(d, "device_kind", "") or ""
-    return f"{d.platform}:{kind}" if kind else str(d.platform)
+from .machine import cpu_model, device_description
 
 
 def padded_trial_steps(end_step: np.ndarray) -> int:

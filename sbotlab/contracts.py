@@ -291,12 +291,12 @@ _RECORD_VARS = {
     "n_collisions": var("trial", "int32", "1"),
 }
 
-# posteval._run_attrs: the trial conditions of a post-evaluation or snapshot dataset
+# records.run_attrs: the trial conditions of a post-evaluation or snapshot dataset
 _TRIAL_ATTRS = {"theta_n": "int", "trials_per_duplet": "int", "seed": "int", "noise_scale": "float",
                 "max_collisions": "int", "end_criterion": "str"}
 # posteval._selection_attrs: the chosen controller
 _CHOSEN_ATTRS = {"chosen_run": "int", "chosen_generation": "int", "fallback_used": "int"}
-# noise.load_chosen_genotype's info, prefixed 'selection_' (noise sweep, breakdown, traces, phases)
+# trials.load_chosen_genotype's info, prefixed 'selection_' (noise sweep, breakdown, traces, phases)
 _SELECTION_INFO_ATTRS = {"selection_source": "str", "selection_variable": "str", "selection_chosen_run": "int",
                          "selection_chosen_generation": "int"}
 
@@ -499,7 +499,7 @@ PHASES = Contract(
                "example_phase": var("step", "int8"),
                "example_turning_rate": var("step robot", "float64", "degree/s")},
     attrs={"example_trial": "int", "example_gripper": "int",
-           # analyses.phases.PhaseRule and RoleRule, prefixed rule_ and role_
+           # analyses.behaviour.PhaseRule and analyses.phases.RoleRule, prefixed rule_ and role_
            "rule_amplitude": "float", "rule_window": "int", "rule_min_sign_changes": "int",
            "rule_near_distance": "float", "rule_straight_bearing": "float", "rule_gap": "int",
            "rule_min_ra_steps": "int", "rule_min_spectrum_steps": "int",

@@ -103,6 +103,23 @@ def pool_size(config: dict, pooled_runs: int) -> int:
     return int(pooled_runs) * per_run
 
 
+def chunk_runtime_minutes(config: dict, seconds_per_trial: float = 3e-4, safety: float = 2.0) -> int:
+    """Upper bound on one select-chunk job's runtime (minutes) for a workflow config: Snakemake's ``runtime``.
+
+    Assumes every run is pooled and ``seconds_per_trial`` on one core (a
+    trial that lasts all 250 steps), times ``safety``, plus 5 minutes.
+    """
+    sel = config["selection"]
+    members = -(-pool_size(config, int(config["evolution"]["runs"])) // int(sel["chunks"]))
+    trials = _pairs(int(sel["theta_n"])) * int(sel["trials_per_duplet"])
+    return max(10, int(members * trials * seconds_per_trial / 60 * safety) + 5)
+
+
+def paper_selection_core_hours(seconds_per_trial: float) -> float:
+    """Core-hours of the paper's exhaustive selection (its pool on its trial set) at ``seconds_per_trial``."""
+    return seconds_per_trial * paper.POOL_SIZE * paper.value(paper.SELECTION, "trials") / 3600.0
+
+
 def job_trials(rule: str, config: dict, pooled_runs: int, racing_fraction: float) -> float:
     """Trials one job of ``rule`` simulates (multiply by the mean trial length for trial-steps)."""
     ev, sel, pe, ns, ph = (config[k] for k in ("evolution", "selection", "posteval", "noise", "phases"))
@@ -269,7 +286,7 @@ def _hours(s: float) -> str:
 def estimate(scale: str, cores: int = 2, pooled_runs: int | None = None, racing_from=None, root=".",
              overrides: dict | None = None) -> dict:
     from . import config as cfg
-    from .bench import cpu_model
+    from .machine import cpu_model
 
     config = cfg.workflow_config(root, {**(overrides or {}), "scale": scale})
     if pooled_runs is None:

@@ -90,3 +90,13 @@ def test_projection_at_the_test_scale_is_within_30_percent_of_the_measured_jobs(
     assert measured > 0
     r = test_scale_estimate
     assert abs(r["job_seconds"] - measured) <= 0.3 * measured, (r["job_seconds"], measured)
+
+
+def test_chunk_runtime_estimate_grows_with_the_pool():
+    cfg = {"evolution": {"runs": 20, "generations": 10_000},
+           "selection": {"first_generation": 5000, "stride": 1, "theta_n": 8, "trials_per_duplet": 1000, "chunks": 20}}
+    big = estimate.chunk_runtime_minutes(cfg)
+    cfg["selection"]["stride"] = 100
+    assert big > estimate.chunk_runtime_minutes(cfg) >= 10
+    # 20 runs x 50 pooled generations over 20 chunks: 50 members x 36 000 trials x 3e-4 s, doubled, plus 5 min
+    assert estimate.chunk_runtime_minutes(cfg) == 18 + 5

@@ -7,7 +7,7 @@ import xarray as xr
 
 from conftest import assert_figure
 from sbotlab import contracts, ctrnn, evaluate, io
-from sbotlab.analyses import noise
+from sbotlab.analyses import noise, statistics, trials
 
 
 def random_genotype(seed):
@@ -26,9 +26,9 @@ def write_selection(path, genotype, run=3, generation=17):
 
 
 def test_condition_duplets():
-    asym = noise.condition_duplets("asymmetric")
-    sym = noise.condition_duplets("symmetric")
-    plus = noise.condition_duplets("symmetric+1")
+    asym = trials.condition_duplets("asymmetric")
+    sym = trials.condition_duplets("symmetric")
+    plus = trials.condition_duplets("symmetric+1")
     assert asym.shape == (28, 2) and sym.shape == (8, 2) and plus.shape == (8, 2)
     assert not np.any(np.isclose(asym[:, 0], asym[:, 1]))
     np.testing.assert_array_equal(sym[:, 0], sym[:, 1])
@@ -36,12 +36,12 @@ def test_condition_duplets():
     np.testing.assert_array_equal(plus[:, 1], sym[:, 1])
     np.testing.assert_allclose(np.degrees(sym[:, 0]), np.arange(8) * 45.0)
     with pytest.raises(ValueError, match="condition must be one of"):
-        noise.condition_duplets("sideways")
+        trials.condition_duplets("sideways")
 
 
 def test_round_robin_trials_cover_duplets_evenly_and_keep_their_keys():
-    d = noise.condition_duplets("symmetric")
-    tr = noise.round_robin_trials(5, d, 20, stream=(1,))
+    d = trials.condition_duplets("symmetric")
+    tr = trials.round_robin_trials(5, d, 20, stream=(1,))
     assert len(tr) == 20
     np.testing.assert_array_equal(tr.duplet, np.arange(20) % 8)
     np.testing.assert_array_equal(tr.repeat, np.arange(20) // 8)
@@ -54,9 +54,9 @@ def test_round_robin_trials_cover_duplets_evenly_and_keep_their_keys():
 
 
 def test_symmetric_and_plus_one_share_keys_and_distances():
-    a = noise.condition_trials("symmetric", 16, 3003)
-    b = noise.condition_trials("symmetric+1", 16, 3003)
-    c = noise.condition_trials("asymmetric", 16, 3003)
+    a = trials.condition_trials("symmetric", 16, 3003)
+    b = trials.condition_trials("symmetric+1", 16, 3003)
+    c = trials.condition_trials("asymmetric", 16, 3003)
     np.testing.assert_array_equal(a.key, b.key)
     np.testing.assert_array_equal(a.distance, b.distance)
     np.testing.assert_allclose(np.degrees(b.alpha - a.alpha), 1.0, atol=1e-9)
@@ -69,17 +69,17 @@ def test_symmetric_and_plus_one_share_keys_and_distances():
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_noise0_symmetric_starts_stay_exactly_symmetric(seed):
     g = random_genotype(seed)
-    trials = noise.condition_trials("symmetric", 16, 11)
-    rec = evaluate.record(g, trials, noise_scale=0.0)
+    sym = trials.condition_trials("symmetric", 16, 11)
+    rec = evaluate.record(g, sym, noise_scale=0.0)
     y, pos = rec["y"].values, rec["pos"].values
     np.testing.assert_array_equal(y[:, :, 0], y[:, :, 1])  # hidden states bitwise equal
     np.testing.assert_array_equal(pos[:, :, 1], -pos[:, :, 0])  # point symmetry
     np.testing.assert_array_equal(rec["inputs"].values[:, :, 0], rec["inputs"].values[:, :, 1])
     np.testing.assert_array_equal(rec["outputs"].values[:, :, 0], rec["outputs"].values[:, :, 1])
     assert np.all(rec["gripper"].values == -1)
-    ds = evaluate.evaluate(g, trials, noise_scale=0.0)
+    ds = evaluate.evaluate(g, sym, noise_scale=0.0)
     assert np.all(ds["gripper"].values == -1)
-    check = noise.symmetry_check(g, trials)
+    check = noise.symmetry_check(g, sym)
     assert check["bitwise_identical_fraction"] == 1.0
     assert check["point_symmetric_fraction"] == 1.0
     assert check["max_abs_dy"] == 0.0
@@ -89,10 +89,10 @@ def test_noise0_symmetric_starts_stay_exactly_symmetric(seed):
 def test_one_degree_or_noise_breaks_the_symmetry():
     """The negative control: the same check does detect asymmetry."""
     g = random_genotype(0)
-    plus = noise.condition_trials("symmetric+1", 8, 11)
+    plus = trials.condition_trials("symmetric+1", 8, 11)
     check = noise.symmetry_check(g, plus)
     assert check["bitwise_identical_fraction"] < 1.0 and check["max_abs_dy"] > 0
-    sym = noise.condition_trials("symmetric", 8, 11)
+    sym = trials.condition_trials("symmetric", 8, 11)
     rec = evaluate.record(g, sym, noise_scale=0.1)
     assert not np.array_equal(rec["y"].values[:, :, 0], rec["y"].values[:, :, 1])
 
@@ -111,7 +111,7 @@ def test_sweep_at_noise0_symmetric_condition_has_no_gripper():
 
 
 def test_ulp_trials_differ_by_one_float32_step():
-    sym = noise.condition_trials("symmetric", 8, 3)
+    sym = trials.condition_trials("symmetric", 8, 3)
     ulp = noise.ulp_trials(sym)
     a32, b32 = np.asarray(ulp.alpha, np.float32), np.asarray(ulp.beta, np.float32)
     assert np.all(a32 != b32)
@@ -123,11 +123,11 @@ def test_ulp_trials_differ_by_one_float32_step():
 
 
 def test_bootstrap_ci():
-    lo, hi = noise.bootstrap_mean_ci(np.full((2, 50), 3.0))
+    lo, hi = statistics.bootstrap_mean_ci(np.full((2, 50), 3.0))
     np.testing.assert_array_equal(lo, 3.0)
     np.testing.assert_array_equal(hi, 3.0)
     x = np.random.default_rng(0).normal(10.0, 2.0, 400)
-    lo, hi = noise.bootstrap_mean_ci(x, seed=1)
+    lo, hi = statistics.bootstrap_mean_ci(x, seed=1)
     assert lo < x.mean() < hi
     expected = 2 * 1.96 * x.std(ddof=1) / np.sqrt(len(x))
     assert abs((hi - lo) - expected) < 0.15 * expected
@@ -137,7 +137,7 @@ def test_sweep_schema_and_summaries():
     levels = [0.1, 0.0, 1.0]
     ds = noise.sweep(random_genotype(2), levels, 12, seed=9, symmetry_trials=4)
     assert dict(ds.sizes) == {"condition": 3, "noise_scale": 3, "trial": 12}
-    assert list(ds.condition.values) == list(noise.CONDITIONS)
+    assert list(ds.condition.values) == list(trials.CONDITIONS)
     np.testing.assert_array_equal(ds.noise_scale.values, [0.0, 0.1, 1.0])  # sorted
     for name in ("F", "success", "gripper", "n_collisions", "end_step"):
         assert ds[name].dims == ("condition", "noise_scale", "trial")
@@ -152,7 +152,7 @@ def test_sweep_schema_and_summaries():
     np.testing.assert_array_equal(sym.alpha, sym.beta)
     np.testing.assert_allclose(ds.sel(condition="symmetric+1").alpha - sym.beta, 1.0, atol=1e-9)
     # each level's numbers are those of evaluate() on the same trials at that level
-    tr = noise.condition_trials("asymmetric", 12, 9)
+    tr = trials.condition_trials("asymmetric", 12, 9)
     direct = evaluate.evaluate(random_genotype(2), tr, noise_scale=0.1).isel(genotype=0)
     np.testing.assert_array_equal(ds.F.sel(condition="asymmetric", noise_scale=0.1).values, direct.F.values)
 
@@ -170,18 +170,18 @@ def test_sweep_rejects_bad_levels():
 def test_load_chosen_genotype(tmp_path):
     g = random_genotype(4)
     path = write_selection(tmp_path / "selection.nc", g)
-    got, info = noise.load_chosen_genotype(path)
+    got, info = trials.load_chosen_genotype(path)
     np.testing.assert_array_equal(got, g)
     assert info["chosen_run"] == 3 and info["chosen_generation"] == 17
     with pytest.raises(io.DatasetError, match="missing.nc"):
-        noise.load_chosen_genotype(tmp_path / "missing.nc")
+        trials.load_chosen_genotype(tmp_path / "missing.nc")
     bad = tmp_path / "bad.nc"
     io.write_dataset(xr.Dataset({"something": ("gene", g)}), bad)
     with pytest.raises(io.DatasetError, match="bad.nc.*selection dataset contract.*missing data variable 'chosen_genotype'"):
-        noise.load_chosen_genotype(bad)
+        trials.load_chosen_genotype(bad)
     short = write_selection(tmp_path / "short.nc", g[:10])  # meets the contract, but is no controller
     with pytest.raises(io.DatasetError, match=r"short.nc: chosen_genotype has shape \(10,\)"):
-        noise.load_chosen_genotype(short)
+        trials.load_chosen_genotype(short)
 
 
 def test_cli_noise_sweep_and_figure(tmp_path, capsys):

@@ -7,13 +7,13 @@ import xarray as xr
 
 from conftest import assert_figure
 from sbotlab import contracts, ctrnn, io
-from sbotlab.analyses import phases
+from sbotlab.analyses import behaviour, phases, statistics
 
 DT = 0.2
 STEPS = 251
 T_RA, T_GP, T_GRIP = 40, 150, 200  # known phase boundaries of the synthetic trials
 F_OSC = 0.5  # Hz
-RULE = phases.PhaseRule()
+RULE = behaviour.PhaseRule()
 
 
 def oscillating_heading(base, amplitude_deg, f, steps, phase=0.0):
@@ -77,8 +77,8 @@ def synthetic_traces(specs):
 
 def signals(trace):
     pos, heading = trace[0], trace[1]
-    omega = phases.turning_rate(heading.T, DT)  # (robot, steps)
-    bearing, distance = phases.bearing_and_distance(pos, heading)
+    omega = behaviour.turning_rate(heading.T, DT)  # (robot, steps)
+    bearing, distance = behaviour.bearing_and_distance(pos, heading)
     return omega, bearing.T, distance
 
 
@@ -87,18 +87,18 @@ def signals(trace):
 
 def test_turning_rate_and_bearing_on_hand_made_geometry():
     heading = np.array([[170.0, -175.0, -160.0]])  # crosses +-180
-    np.testing.assert_allclose(phases.turning_rate(heading, 0.2), [[0.0, 75.0, 75.0]])
+    np.testing.assert_allclose(behaviour.turning_rate(heading, 0.2), [[0.0, 75.0, 75.0]])
     pos = np.array([[[0.0, 0.0], [10.0, 10.0]]])  # L at origin, R at (10, 10)
-    bearing, distance = phases.bearing_and_distance(pos, np.array([[0.0, 180.0]]))
+    bearing, distance = behaviour.bearing_and_distance(pos, np.array([[0.0, 180.0]]))
     np.testing.assert_allclose(bearing, [[45.0, 45.0]])  # each sees the other 45 deg to its left (point symmetry)
     np.testing.assert_allclose(distance, [np.sqrt(200.0)])
 
 
 def test_sign_change_events_ignore_small_excursions():
     omega = np.array([0, 20, 5, -5, 20, -20, -3, 3, 15, 0])
-    ev = phases.sign_change_events(omega, 10.0)
+    ev = behaviour.sign_change_events(omega, 10.0)
     np.testing.assert_array_equal(np.flatnonzero(ev), [5, 8])  # 20 -> -20 and -20 -> 15 only
-    np.testing.assert_array_equal(phases.window_count(ev, 3), [0, 0, 0, 0, 1, 1, 1, 1, 1, 1])
+    np.testing.assert_array_equal(behaviour.window_count(ev, 3), [0, 0, 0, 0, 1, 1, 1, 1, 1, 1])
 
 
 # ---------------------------------------------------------------- phase detection
@@ -107,7 +107,7 @@ def test_sign_change_events_ignore_small_excursions():
 def test_detect_phases_of_a_synthetic_successful_trial():
     trace = synthetic_trial(gripper=1)
     omega, bearing, distance = signals(trace)
-    ph = phases.detect_trial(omega, bearing, distance, trace[3], trace[4], RULE)
+    ph = behaviour.detect_trial(omega, bearing, distance, trace[3], trace[4], RULE)
     assert ph.t_gp == T_GP
     assert abs(ph.t_ra - T_RA) <= RULE.window // 2  # the centred window reaches back half its width
     assert not ph.ra_skipped
@@ -123,8 +123,8 @@ def test_gripper_robot_matters():
     """The same trial read with the other robot as gripper has no straight approach at the grip."""
     trace = synthetic_trial(gripper=0)
     omega, bearing, distance = signals(trace)
-    good = phases.detect_trial(omega, bearing, distance, trace[3], 0, RULE)
-    wrong = phases.detect_trial(omega, bearing, distance, trace[3], 1, RULE)
+    good = behaviour.detect_trial(omega, bearing, distance, trace[3], 0, RULE)
+    wrong = behaviour.detect_trial(omega, bearing, distance, trace[3], 1, RULE)
     assert good.t_gp == T_GP
     assert wrong.t_gp > T_GRIP - 5
 
@@ -132,7 +132,7 @@ def test_gripper_robot_matters():
 def test_ra_skipped_without_oscillation():
     trace = synthetic_trial(gripper=1, oscillate=False)
     omega, bearing, distance = signals(trace)
-    ph = phases.detect_trial(omega, bearing, distance, trace[3], trace[4], RULE)
+    ph = behaviour.detect_trial(omega, bearing, distance, trace[3], trace[4], RULE)
     assert ph.ra_skipped and ph.t_ra == -1
     assert ph.t_gp == T_GP
     assert np.all(ph.labels[:T_GP] == 0) and not np.any(ph.labels == 1)
@@ -141,7 +141,7 @@ def test_ra_skipped_without_oscillation():
 def test_failed_trial_has_no_gripping_phase():
     trace = synthetic_trial(success=False)
     omega, bearing, distance = signals(trace)
-    ph = phases.detect_trial(omega, bearing, distance, trace[3], -1, RULE)
+    ph = behaviour.detect_trial(omega, bearing, distance, trace[3], -1, RULE)
     assert ph.t_gp == -1 and not ph.ra_skipped
     assert not np.any(ph.labels >= 2)
     assert np.all(ph.labels[ph.t_ra:STEPS - 1] == 1)
@@ -150,7 +150,7 @@ def test_failed_trial_has_no_gripping_phase():
 def test_far_robots_are_not_in_ra_phase():
     trace = synthetic_trial(gripper=1)
     omega, bearing, distance = signals(trace)
-    ph = phases.detect_trial(omega, bearing, distance + 100.0, trace[3], 1, RULE)
+    ph = behaviour.detect_trial(omega, bearing, distance + 100.0, trace[3], 1, RULE)
     assert ph.ra_skipped
 
 
@@ -162,13 +162,13 @@ def test_dominant_frequency_of_a_known_oscillation(f):
     t = np.arange(120) * DT
     rng = np.random.default_rng(1)
     x = 25 * np.sin(2 * np.pi * f * t + 0.4) + 3.0 * t + rng.normal(0, 2, len(t))  # trend removed by detrending
-    peak, freqs, power = phases.dominant_frequency(x, 1 / DT)
+    peak, freqs, power = statistics.dominant_frequency(x, 1 / DT)
     assert abs(peak - f) < 0.03
     assert freqs.max() == pytest.approx(2.5)
 
 
 def test_dominant_frequency_of_a_constant_is_nan():
-    assert np.isnan(phases.dominant_frequency(np.full(50, 3.0), 5.0)[0])
+    assert np.isnan(statistics.dominant_frequency(np.full(50, 3.0), 5.0)[0])
 
 
 def test_cv_accuracy():
@@ -176,11 +176,11 @@ def test_cv_accuracy():
     y = np.repeat([0, 1], 40)
     X = rng.normal(0, 1, (80, 10))
     X_sep = X + 5.0 * y[:, None] * np.eye(10)[0]  # Bayes accuracy 99 %
-    assert phases.cv_accuracy(X_sep, y) > 0.9
-    acc = phases.cv_accuracy(X, y)
+    assert statistics.cv_accuracy(X_sep, y) > 0.9
+    acc = statistics.cv_accuracy(X, y)
     assert 0.25 < acc < 0.75
-    assert np.isnan(phases.cv_accuracy(X[:44], y[:44]))  # only 4 of class 1: fewer than 5 folds
-    w, b = phases.fit_lda(X_sep, y)
+    assert np.isnan(statistics.cv_accuracy(X[:44], y[:44]))  # only 4 of class 1: fewer than 5 folds
+    w, b = statistics.fit_lda(X_sep, y)
     assert w[0] > 0 and np.all(np.abs(w[1:]) < w[0] / 3)  # the informative feature dominates
 
 
@@ -248,7 +248,7 @@ def test_analyse_schema(analysed):
     }
     for name, dims in expected.items():
         assert ds[name].dims == dims, name
-    assert list(ds.phase.values) == list(phases.PHASES)
+    assert list(ds.phase.values) == list(behaviour.PHASES)
     assert list(ds.role.values) == list(phases.ROLES)
     assert ds.attrs["rule_amplitude"] == RULE.amplitude
 

@@ -8,7 +8,7 @@ from PIL import Image
 
 from conftest import assert_figure
 from sbotlab import contracts, ctrnn, figures, io, orientations
-from sbotlab.analyses import posteval, roles
+from sbotlab.analyses import behaviour, posteval, records, roles
 from sbotlab.cli import main
 
 
@@ -81,7 +81,7 @@ def test_to_duplet_trial_places_shuffled_records():
         coords={"duplet": ("trial", duplet[order]), "repeat": ("trial", repeat[order]),
                 "distance": ("trial", np.full(9, 26.0))},
     )
-    ds = posteval.to_duplet_trial(res, d, n)
+    ds = records.to_duplet_trial(res, d, n)
     np.testing.assert_array_equal(ds["fitness"].values, [[0, 1, 2], [10, 11, 12], [20, 21, 22]])
     np.testing.assert_allclose(ds["success_rate"].values, [2 / 3] * 3)
     np.testing.assert_array_equal(ds["role_ratio"].values, [1.0, 1.0, 1.0])
@@ -118,7 +118,7 @@ def test_posteval_schema_and_end_criterion(selection_path, tmp_path):
     assert ds.attrs["max_collisions"] == 1 and "first penalised collision" in ds.attrs["end_criterion"]
     assert ds.attrs["chosen_run"] == 4 and ds.attrs["chosen_generation"] == 17 and ds.attrs["fallback_used"] == 1
     # repeatable: same seed, same records
-    again = posteval.posteval_dataset(random_genotype(), theta_n=2, trials_per_duplet=4, seed=5)
+    again = records.posteval_dataset(random_genotype(), theta_n=2, trials_per_duplet=4, seed=5)
     np.testing.assert_array_equal(again["fitness"].values, ds["fitness"].values)
 
 
@@ -176,7 +176,7 @@ def test_detected_phases_of_a_recorded_trial():
     heading = np.zeros((steps, 2))
     heading[:, 1] = 180.0
     heading[20:40, 0] = np.where((np.arange(20, 40) // 2) % 2 == 0, 20.0, -20.0)
-    ph = posteval.detected_phases(pos, heading, end_step=50, gripper=0, dt=dt)
+    ph = behaviour.detected_phases(pos, heading, end_step=50, gripper=0, dt=dt)
     assert not ph.ra_skipped and ph.t_ra == 20 and 40 <= ph.t_gp <= 42 and ph.labels[50] == 3
     st = posteval.phase_snapshot_steps(ph.labels, 50)
     assert st[0] == 0 and st[1] < ph.t_ra <= st[2] < ph.t_gp <= st[3] < st[4] == 50

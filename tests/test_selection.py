@@ -173,14 +173,6 @@ def test_bad_chunk_index_exits_2(evo_path, tmp_path, capsys):
     assert exc.value.code == 2 and "--chunk" in capsys.readouterr().err
 
 
-def test_chunk_runtime_estimate_grows_with_the_pool():
-    cfg = {"evolution": {"runs": 20, "generations": 10_000},
-           "selection": {"first_generation": 5000, "stride": 1, "theta_n": 8, "trials_per_duplet": 1000, "chunks": 20}}
-    big = selection.chunk_runtime_minutes(cfg)
-    cfg["selection"]["stride"] = 100
-    assert big > selection.chunk_runtime_minutes(cfg) >= 10
-
-
 @pytest.mark.slow
 def test_selection_outputs_e2e(e2e_root):
     sel = contracts.load_selection(e2e_root / "data/test/selection.nc")

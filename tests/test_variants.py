@@ -12,7 +12,8 @@ import yaml
 from conftest import snakemake
 from placed import placed_state
 from sbotlab import contracts, evaluate, sensors, variants, world
-from sbotlab.analyses import noise
+from sbotlab.analyses import noise, statistics
+from sbotlab.analyses.trials import condition_trials
 from sbotlab.analyses import variants as av
 from sbotlab.config import resolve
 
@@ -191,14 +192,14 @@ def test_breakdown_all_matches_the_sweep_and_silenced_sources_are_silent():
         np.testing.assert_array_equal(br["F"].sel(component=c, noise_scale=0.0).values,
                                       br["F"].sel(component="all", noise_scale=0.0).values)
     # Each component is the world with the other sources at zero.
-    t = noise.condition_trials("symmetric", 16, 11)
+    t = condition_trials("symmetric", 16, 11)
     direct = evaluate.evaluate(g, t, noise_scale=1.0, world_overrides={"dist_noise": 0.0, "angle_noise": 0.0,
                                                                       "init_noise": 0.0}).isel(genotype=0)
     np.testing.assert_array_equal(br["F"].sel(component="motor", noise_scale=1.0).values, direct["F"].values)
 
 
 def test_wilson_and_symmetric_reach():
-    lo, hi = av.wilson(95, 100)
+    lo, hi = statistics.wilson(95, 100)
     assert lo < 0.95 < hi and 0.88 < lo and hi < 0.98
     levels = [0, 0.01, 0.1, 1]
     assert av.symmetric_reach(levels, [1, 1, 1, 1], [0, 0.5, 0.96, 0.99]) == 0.1
@@ -210,8 +211,8 @@ def test_wilson_and_symmetric_reach():
 def test_paired_tie():
     rng = np.random.default_rng(0)
     chosen = rng.uniform(90, 100, 500)
-    assert av.paired_tie(chosen + rng.normal(0, 1, 500), chosen)[2]
-    assert not av.paired_tie(chosen - 5 + rng.normal(0, 1, 500), chosen)[2]
+    assert statistics.paired_tie(chosen + rng.normal(0, 1, 500), chosen)[2]
+    assert not statistics.paired_tie(chosen - 5 + rng.normal(0, 1, 500), chosen)[2]
 
 
 # ---------------------------------------------------------------- the test-scale study, end to end

@@ -27,6 +27,8 @@ symmetry check at noise 0 (traces of the symmetric trials compared bitwise
 between the two robots), and ``sym0_ulp_*`` the same symmetric trials at
 noise 0 with s-bot L turned by one float32 ulp (4.8e-7 rad): whether an
 asymmetry of the size of a rounding error is enough to allocate roles.
+
+Layer: stage.  It imports the lower layers of ``sbotlab.analyses``, never another stage.
 """
 from __future__ import annotations
 
@@ -36,87 +38,10 @@ import xarray as xr
 from .. import contracts
 from ..cli import UsageError, check_seed, load_workflow_config, writable_output
 from ..io import write_dataset
+from .statistics import BOOTSTRAP_RESAMPLES, CI_LEVEL, bootstrap_mean_ci
+from .trials import CONDITIONS, OFFSET_DEG, condition_trials, load_chosen_genotype
 
-CONDITIONS = ("asymmetric", "symmetric", "symmetric+1")
-# Key streams under the sweep's seed: symmetric and symmetric+1 share one.
-_STREAMS = {"asymmetric": 0, "symmetric": 1, "symmetric+1": 1}
-OFFSET_DEG = 1.0
-BOOTSTRAP_RESAMPLES = 2000
-CI_LEVEL = 0.95
 SYMMETRY_CHECK_TRIALS = 64
-
-# ---------------------------------------------------------------- the selected controller
-
-
-def load_chosen_genotype(path) -> tuple[np.ndarray, dict]:
-    """The selected controller in ``selection.nc``: (genotype (263,), info dict).
-
-    ``info`` says where it came from: the file, the variable and the chosen
-    run and generation.  Raises DatasetError naming the file when it is
-    missing, unreadable, breaks its contract or holds no usable genotype.
-    """
-    sel = contracts.load_selection(path)
-    genotype = contracts.chosen_genotype(sel, f"dataset {path}")
-    info = {"source": str(path), "variable": "chosen_genotype",
-            "chosen_run": int(sel["chosen_run"].item()), "chosen_generation": int(sel["chosen_generation"].item())}
-    return genotype, info
-
-
-# ---------------------------------------------------------------- trials
-
-
-def condition_duplets(condition: str) -> np.ndarray:
-    """The (alpha, beta) duplets of a condition, radians."""
-    from .. import orientations, paper
-
-    d = orientations.duplets(paper.NOISE_THETA_N)
-    sym = orientations.is_symmetric(d)
-    if condition == "asymmetric":
-        return d[~sym]
-    if condition == "symmetric":
-        return d[sym]
-    if condition == "symmetric+1":
-        s = d[sym].copy()
-        s[:, 0] += np.radians(OFFSET_DEG)  # alpha = beta + 1 degree
-        return s
-    raise ValueError(f"condition must be one of {', '.join(CONDITIONS)}; got {condition!r}")
-
-
-def round_robin_trials(seed: int, duplets, n_trials: int, stream=()):
-    """``n_trials`` trials spread over ``duplets``: trial i has duplet i mod m and repeat i div m."""
-    from .. import evaluate
-
-    m = len(duplets)
-    repeats = -(-int(n_trials) // m)
-    trials = evaluate.make_trials(seed, duplets, repeats, stream=stream)
-    # make_trials orders by (duplet, repeat); reorder by (repeat, duplet).
-    order = np.lexsort((trials.duplet, trials.repeat))[: int(n_trials)]
-    return trials.subset(order)
-
-
-def condition_trials(condition: str, n_trials: int, seed: int):
-    return round_robin_trials(seed, condition_duplets(condition), n_trials, stream=(_STREAMS[condition],))
-
-
-# ---------------------------------------------------------------- statistics
-
-
-def bootstrap_mean_ci(values, n_resamples=BOOTSTRAP_RESAMPLES, level=CI_LEVEL, seed=0):
-    """Percentile bootstrap CI of the mean over the last axis: (low, high), each of the leading shape."""
-    v = np.asarray(values, dtype=np.float64)
-    lead = v.shape[:-1]
-    n = v.shape[-1]
-    flat = v.reshape(-1, n)
-    rng = np.random.default_rng(seed)
-    idx = rng.integers(0, n, size=(n_resamples, n))
-    q = [(1 - level) / 2, 1 - (1 - level) / 2]
-    lo = np.empty(len(flat))
-    hi = np.empty(len(flat))
-    for i, row in enumerate(flat):
-        means = row[idx].mean(axis=1)
-        lo[i], hi[i] = np.quantile(means, q)
-    return lo.reshape(lead), hi.reshape(lead)
-
 
 # ---------------------------------------------------------------- symmetry at noise 0
 

@@ -5,50 +5,20 @@ states, inputs, outputs) of the chosen controller at the normal noise level
 over ``phases.trials`` trials: the first half from the 28 asymmetric Theta_8
 duplets, the second half from the 8 symmetric ones (round-robin over the
 duplets).  ``sbotlab phases`` reads them and detects the paper's phases from
-behaviour alone with the rule below, then measures durations, the heading
+behaviour alone (``sbotlab.analyses.behaviour``), then measures durations, the heading
 oscillation, the activations by role and phase, and symmetry breaking.
 
-Behavioural signals (per trial, step t and robot)
--------------------------------------------------
-turning rate
-    omega(t) = wrap(heading(t) - heading(t-1)) / dt, degree/s (omega(0) = 0).
-bearing
-    the direction of the partner's centre in the robot's own frame, degree in
-    (-180, 180]; 0 = straight ahead.
-distance
-    centre-to-centre distance d(t), cm.
-
-Phase rule (``PhaseRule`` holds the thresholds)
------------------------------------------------
-oscillating
-    a robot oscillates at step t when its turning rate changes sign at least
-    ``min_sign_changes`` times within the centred window of ``window`` steps,
-    counting only changes between excursions beyond +-``amplitude`` degree/s
-    (the default 10 degree/s lies above the largest turning rate the motor
-    noise alone can cause, 8.3 degree/s).
-gripping phase
-    in a successful trial, the last stretch before the grip in which the
-    s-bot-gripper heads straight at the other robot: |bearing| <
-    ``straight_bearing`` and |omega| < ``amplitude`` at every step, allowing
-    gaps of up to ``gap`` steps.  It starts at step t_gp and ends at the grip.
-role-allocation (RA) phase
-    from the first step t_ra before t_gp (before the end of a failed trial)
-    at which the robots are near each other (d < ``near_distance``) and at
-    least one of them oscillates, up to t_gp.  If fewer than
-    ``min_ra_steps`` such steps exist the trial *skips* the RA phase.
-starting phase
-    from step 0 to t_ra (to t_gp when the RA phase is skipped).
-grip
-    the step at which the grip closes (end_step of a successful trial).
-
-Step labels (``phase_label``): 0 starting, 1 RA, 2 gripping, 3 grip, -1 outside
-the trial (after its end, or the final step of a failed trial).  Failed
-trials have no gripping phase and no roles; they enter the phase durations
-and RA-skip fractions but not the by-role analyses.
+The behavioural signals and the phase rule are those of
+``sbotlab.analyses.behaviour``; ``phase_label`` holds its step labels (0
+starting, 1 RA, 2 gripping, 3 grip, -1 outside the trial).  Failed trials
+have no gripping phase and no roles; they enter the phase durations and
+RA-skip fractions but not the by-role analyses.
 
 Everything by role uses the successful trials only; ``phases.nc`` records how
 many there were per condition and role, and every summary that has too few
 trials is NaN rather than estimated.
+
+Layer: stage.  It imports the lower layers of ``sbotlab.analyses``, never another stage.
 """
 from __future__ import annotations
 
@@ -61,29 +31,14 @@ import xarray as xr
 from .. import contracts
 from ..cli import UsageError, check_seed, load_workflow_config, writable_output
 from ..io import write_dataset
-from .noise import condition_duplets, load_chosen_genotype, round_robin_trials
-
-PHASES = ("starting", "RA", "gripping")
-LABELS = {0: "starting", 1: "RA", 2: "gripping", 3: "grip", -1: "outside"}
+from .behaviour import PHASES, PhaseRule, detect_trial, trace_signals
+from .statistics import NFFT, cv_accuracy, dominant_frequency
+from .trials import condition_trials, load_chosen_genotype
 ROLES = ("gripper", "grippee")
 TRACE_CONDITIONS = ("asymmetric", "symmetric")
 GROUPS = ("asymmetric", "symmetric", "all")
 OUTCOMES = ("success", "failure", "all")
-NFFT = 512
 TRACE_FLOAT_VARS = ("pos", "heading", "aperture", "y", "inputs", "outputs")
-
-
-class PhaseRule(NamedTuple):
-    """Thresholds of the phase-detection rule (see the module docstring)."""
-
-    amplitude: float = 10.0  # degree/s: turning excursions that count for sign changes
-    window: int = 25  # steps (5 s) of the centred oscillation window
-    min_sign_changes: int = 2
-    near_distance: float = 35.0  # cm
-    straight_bearing: float = 15.0  # degree
-    gap: int = 2  # steps of tolerance in the straight approach
-    min_ra_steps: int = 5
-    min_spectrum_steps: int = 16  # RA steps needed for a spectrum (3.2 s)
 
 
 class RoleRule(NamedTuple):
@@ -93,196 +48,6 @@ class RoleRule(NamedTuple):
     shrinkage: float = 0.1
     accuracy_threshold: float = 0.8
     seed: int = 0
-
-
-# ---------------------------------------------------------------- behavioural signals
-
-
-def wrap_degrees(a):
-    """Angles wrapped to [-180, 180)."""
-    return (np.asarray(a) + 180.0) % 360.0 - 180.0
-
-
-def turning_rate(heading, dt):
-    """omega(t) = wrap(heading(t) - heading(t-1)) / dt along the last axis (step); omega(0) = 0."""
-    h = np.asarray(heading, dtype=np.float64)
-    d = wrap_degrees(np.diff(h, axis=-1)) / float(dt)
-    return np.concatenate([np.zeros(h.shape[:-1] + (1,)), d], axis=-1)
-
-
-def bearing_and_distance(pos, heading):
-    """Bearing of the partner in each robot's frame (degree) and the distance (cm).
-
-    pos (..., robot=2, xy=2), heading (..., robot=2) degree -> bearing (..., 2), distance (...).
-    """
-    pos = np.asarray(pos, dtype=np.float64)
-    rel = pos[..., ::-1, :] - pos
-    angle = np.degrees(np.arctan2(rel[..., 1], rel[..., 0]))
-    bearing = wrap_degrees(angle - np.asarray(heading, dtype=np.float64))
-    distance = np.linalg.norm(pos[..., 1, :] - pos[..., 0, :], axis=-1)
-    return bearing, distance
-
-
-def sign_change_events(omega, amplitude):
-    """Boolean array: True at steps where omega crosses to the opposite excursion (beyond +-amplitude)."""
-    w = np.asarray(omega, dtype=np.float64)
-    s = np.where(w > amplitude, 1, np.where(w < -amplitude, -1, 0))
-    T = s.shape[-1]
-    idx = np.where(s != 0, np.arange(T), 0)
-    idx = np.maximum.accumulate(idx, axis=-1)
-    filled = np.take_along_axis(s, idx, axis=-1)  # last non-zero sign up to t (0 before the first)
-    prev = np.concatenate([np.zeros(s.shape[:-1] + (1,), s.dtype), filled[..., :-1]], axis=-1)
-    return (s != 0) & (prev != 0) & (s != prev)
-
-
-def window_count(events, window):
-    """Number of True entries in the centred window of ``window`` steps around each step (last axis)."""
-    e = np.asarray(events, dtype=np.int64)
-    T = e.shape[-1]
-    half = int(window) // 2
-    c = np.concatenate([np.zeros(e.shape[:-1] + (1,), np.int64), np.cumsum(e, axis=-1)], axis=-1)
-    hi = np.minimum(np.arange(T) + half + 1, T)
-    lo = np.maximum(np.arange(T) - half, 0)
-    return c[..., hi] - c[..., lo]
-
-
-def oscillating(omega, rule: PhaseRule = PhaseRule()):
-    """True where the turning rate oscillates (see the module docstring)."""
-    return window_count(sign_change_events(omega, rule.amplitude), rule.window) >= rule.min_sign_changes
-
-
-def _straight_run_start(straight, end, gap):
-    """First step of the last run of ``straight`` steps ending at ``end`` (gaps <= ``gap`` allowed)."""
-    start = end + 1
-    missed = 0
-    for t in range(end, 0, -1):
-        if straight[t]:
-            start = t
-            missed = 0
-        else:
-            missed += 1
-            if missed > gap:
-                break
-    return min(start, end)
-
-
-class TrialPhases(NamedTuple):
-    t_ra: int  # first RA step, -1 if skipped
-    t_gp: int  # first gripping-phase step, -1 for a failed trial
-    end: int  # last step of the trial (grip step if successful)
-    ra_skipped: bool
-    labels: np.ndarray  # (steps,) int8
-
-
-def detect_trial(omega, bearing, distance, end_step, gripper, rule: PhaseRule = PhaseRule()) -> TrialPhases:
-    """Phases of one trial from its behaviour.
-
-    omega, bearing: (robot=2, steps); distance: (steps,); end_step: last step
-    of the trial; gripper: 0/1 for the gripping robot, -1 for a failure.
-    """
-    omega = np.asarray(omega, dtype=np.float64)
-    bearing = np.asarray(bearing, dtype=np.float64)
-    distance = np.asarray(distance, dtype=np.float64)
-    n_steps = omega.shape[-1]
-    end = int(min(int(end_step), n_steps - 1))
-    osc = oscillating(omega, rule)  # (2, steps)
-    success = int(gripper) >= 0
-    if success:
-        g = int(gripper)
-        straight = (np.abs(bearing[g]) < rule.straight_bearing) & (np.abs(omega[g]) < rule.amplitude)
-        t_gp = _straight_run_start(straight, end, rule.gap)
-        limit = t_gp
-    else:
-        t_gp = -1
-        limit = end
-    candidates = (distance[:limit] < rule.near_distance) & np.any(osc[:, :limit], axis=0)
-    ra_skipped = int(candidates.sum()) < rule.min_ra_steps
-    t_ra = -1 if ra_skipped else int(np.argmax(candidates))
-    labels = np.full(n_steps, -1, np.int8)
-    first_after_start = limit if ra_skipped else t_ra
-    labels[:first_after_start] = 0
-    if not ra_skipped:
-        labels[t_ra:limit] = 1
-    if success:
-        labels[t_gp:end] = 2
-        labels[end] = 3
-    return TrialPhases(t_ra, t_gp, end, bool(ra_skipped), labels)
-
-
-# ---------------------------------------------------------------- spectra
-
-
-def dominant_frequency(signal, fs, nfft=NFFT):
-    """(frequency of the highest non-zero-frequency peak, frequencies, power) of a linearly detrended signal.
-
-    Uses scipy.signal.periodogram with a Hann window, zero-padded to ``nfft``
-    points (interpolates the peak; the resolution is still ~fs/len(signal)).
-    The frequency is NaN for a constant signal.
-    """
-    from scipy import signal as sps
-
-    x = np.asarray(signal, dtype=np.float64)
-    n = max(int(nfft), len(x))
-    f, p = sps.periodogram(x, fs=fs, window="hann", detrend="linear", nfft=n, scaling="density")
-    if len(f) < 2 or not np.any(p[1:] > 1e-12 * max(1.0, np.max(np.abs(x)) ** 2)):
-        return np.nan, f, p
-    return float(f[1:][np.argmax(p[1:])]), f, p
-
-
-# ---------------------------------------------------------------- classifier
-
-
-def fit_lda(X, y, shrinkage=0.1):
-    """Linear discriminant with a shrunk pooled covariance: (w, b), predict class 1 where X @ w + b > 0.
-
-    The nearest-centroid rule in the metric of the pooled within-class
-    covariance S, shrunk towards (trace S / d) I by ``shrinkage`` so that it
-    stays invertible with few trials; equal class priors.
-    """
-    X = np.asarray(X, dtype=np.float64)
-    y = np.asarray(y).astype(bool)
-    m0, m1 = X[~y].mean(axis=0), X[y].mean(axis=0)
-    centred = np.concatenate([X[~y] - m0, X[y] - m1])
-    d = X.shape[1]
-    S = centred.T @ centred / max(len(X) - 2, 1)
-    scale = np.trace(S) / d
-    if not scale > 0:
-        scale = 1.0
-    S = (1 - shrinkage) * S + shrinkage * scale * np.eye(d)
-    w = np.linalg.solve(S, m1 - m0)
-    return w, -0.5 * float(w @ (m0 + m1))
-
-
-def predict_lda(model, X):
-    w, b = model
-    return np.asarray(X, np.float64) @ w + b > 0
-
-
-def stratified_folds(y, folds, rng):
-    """Fold index per sample, classes spread evenly over the folds."""
-    y = np.asarray(y)
-    fold = np.empty(len(y), np.int64)
-    for cls in np.unique(y):
-        idx = np.flatnonzero(y == cls)
-        idx = idx[rng.permutation(len(idx))]
-        fold[idx] = np.arange(len(idx)) % folds
-    return fold
-
-
-def cv_accuracy(X, y, rule: RoleRule = RoleRule()):
-    """Stratified k-fold accuracy of the linear discriminant; NaN when a class has fewer samples than folds."""
-    y = np.asarray(y).astype(int)
-    counts = np.bincount(y, minlength=2)
-    if len(counts) != 2 or counts.min() < rule.folds:
-        return np.nan
-    X = np.asarray(X, dtype=np.float64)
-    fold = stratified_folds(y, rule.folds, np.random.default_rng(rule.seed))
-    correct = 0
-    for k in range(rule.folds):
-        train, test = fold != k, fold == k
-        model = fit_lda(X[train], y[train], rule.shrinkage)
-        correct += int(np.sum(predict_lda(model, X[test]) == y[test]))
-    return correct / len(y)
 
 
 # ---------------------------------------------------------------- recording
@@ -296,10 +61,7 @@ def trace_trials(n_trials: int, seed: int):
     if n_trials < 2:
         raise ValueError(f"phases need at least 2 trials (one per condition), got {n_trials}")
     n_asym = n_trials - n_trials // 2
-    parts = [
-        round_robin_trials(seed, condition_duplets("asymmetric"), n_asym, stream=(0,)),
-        round_robin_trials(seed, condition_duplets("symmetric"), n_trials - n_asym, stream=(1,)),
-    ]
+    parts = [condition_trials("asymmetric", n_asym, seed), condition_trials("symmetric", n_trials - n_asym, seed)]
     trials = evaluate.Trials(*(np.concatenate([a, b]) for a, b in zip(*parts)))
     names = np.array(["asymmetric"] * n_asym + ["symmetric"] * (n_trials - n_asym))
     return trials, names
@@ -353,8 +115,7 @@ def analyse(traces: xr.Dataset, rule: PhaseRule = PhaseRule(), role_rule: RoleRu
     bias = np.asarray(ctrnn.decode(np.asarray(traces["genotype"].values, np.float32)).bias, np.float64)
     act = 1.0 / (1.0 + np.exp(-(y + bias)))  # Z(y + bias): trial, step, robot, neuron
 
-    omega = np.moveaxis(turning_rate(np.moveaxis(heading, 1, -1), dt), -1, 1)  # trial, step, robot
-    bearing, distance = bearing_and_distance(pos, heading)
+    omega, bearing, distance = trace_signals(heading, pos, dt)  # trial, step, robot (distance: trial, step)
 
     t_ra = np.full(N, -1, np.int32)
     t_gp = np.full(N, -1, np.int32)
@@ -439,7 +200,7 @@ def analyse(traces: xr.Dataset, rule: PhaseRule = PhaseRule(), role_rule: RoleRu
                 continue
             frac = label_l[use].mean()
             chance[k, t] = max(frac, 1 - frac)
-            accuracy[k, t] = cv_accuracy(feats[use, t], label_l[use], role_rule)
+            accuracy[k, t] = cv_accuracy(feats[use, t], label_l[use], role_rule.folds, role_rule.shrinkage, role_rule.seed)
         ok = np.flatnonzero(accuracy[k] >= role_rule.accuracy_threshold)
         if len(ok):
             t_predict[k] = time[ok[0]]

@@ -19,6 +19,8 @@ Theta_8 trials (snapshots seed, same trial rules), keeping one typical
 successful and one typical failed trial, with the steps shown in Fig. 3:
 the middle steps of the successful trial's detected phases (preferring a trial
 that goes through a role-allocation phase), fixed fractions otherwise.
+
+Layer: stage.  It imports the lower layers of ``sbotlab.analyses``, never another stage.
 """
 from __future__ import annotations
 
@@ -28,88 +30,13 @@ import xarray as xr
 from .. import contracts, paper
 from ..cli import UsageError, check_positive, load_workflow_config, writable_output
 from ..io import write_dataset
-from . import roles
+from .behaviour import detected_phases
+from .records import POSTEVAL_MAX_COLLISIONS, posteval_dataset, run_attrs
+from .trials import theta_trials
 
-POSTEVAL_MAX_COLLISIONS = 1
-# the five moments Fig. 3 shows (the behavioural phases are sbotlab.analyses.phases.PHASES)
+# the five moments Fig. 3 shows (the behavioural phases are sbotlab.analyses.behaviour.PHASES)
 SNAPSHOT_PHASES = ("initial", "starting", "role allocation", "gripping", "grip")
 GRIP_LEAD_STEPS = 10  # the 'gripping' snapshot: 2 s (10 steps) before the trial's last step
-END_CRITERION = (
-    "a post-evaluation trial ends at a grip (success), at the first penalised collision, i.e. one that is "
-    "not an accepted grasping manoeuvre (failure), or after 250 steps = 50 s (failure)"
-)
-
-
-def _run_attrs(theta_n, trials_per_duplet, seed, noise_scale, max_collisions) -> dict:
-    """The trial conditions a post-evaluation or snapshot dataset records."""
-    return {
-        "theta_n": int(theta_n),
-        "trials_per_duplet": int(trials_per_duplet),
-        "seed": int(seed),
-        "noise_scale": float(noise_scale),
-        "max_collisions": int(max_collisions),
-        "end_criterion": end_criterion(max_collisions),
-    }
-
-
-def end_criterion(max_collisions: int) -> str:
-    if int(max_collisions) == 1:
-        return END_CRITERION
-    return (
-        f"a post-evaluation trial ends at a grip (success), at {int(max_collisions)} penalised collisions "
-        "(failure), or after 250 steps = 50 s (failure)"
-    )
-
-
-def to_duplet_trial(res: xr.Dataset, duplets_rad, n_per_duplet: int) -> xr.Dataset:
-    """Reshape the (trial,) records of one genotype from ``evaluate.evaluate`` to (duplet, trial)."""
-    from .. import orientations
-
-    m = len(duplets_rad)
-    duplet = np.asarray(res["duplet"].values)
-    order = np.lexsort((np.asarray(res["repeat"].values), duplet))
-    if len(duplet) != m * n_per_duplet or np.any(np.bincount(duplet, minlength=m) != n_per_duplet):
-        raise ValueError(f"expected {n_per_duplet} trials for each of {m} duplets")
-    r = res.isel(trial=order)
-
-    def grid(name, dtype):
-        return np.asarray(r[name].values, dtype=dtype).reshape(m, n_per_duplet)
-
-    dims = ("duplet", "trial")
-    ds = xr.Dataset(
-        {
-            "success": (dims, grid("gripped", bool), {"long_name": "a grip within the time limit, no penalised collision"}),
-            "gripper": (dims, grid("gripper", np.int8), {"long_name": "gripping robot: 0 s-bot L, 1 s-bot R, -1 none"}),
-            "fitness": (dims, grid("F", np.float64), {"long_name": "trial fitness F = A C S (eq. 4)"}),
-            "end_step": (dims, grid("end_step", np.int32), {"long_name": "steps the trial ran"}),
-            "n_collisions": (dims, grid("n_collisions", np.int32), {"long_name": "penalised collisions"}),
-            "d_rr": (dims, grid("d_rr", np.float64), {"units": "cm", "long_name": "final centre distance"}),
-            "distance": (dims, grid("distance", np.float64), {"units": "cm", "long_name": "initial distance"}),
-        },
-        coords={
-            "duplet": ("duplet", np.arange(m)),
-            "trial": ("trial", np.arange(n_per_duplet)),
-            "alpha": ("duplet", np.degrees(duplets_rad[:, 0]), {"units": "degree", "long_name": "orientation of s-bot L"}),
-            "beta": ("duplet", np.degrees(duplets_rad[:, 1]), {"units": "degree", "long_name": "orientation of s-bot R"}),
-            "symmetric": ("duplet", orientations.is_symmetric(duplets_rad), {"long_name": "alpha == beta"}),
-        },
-    )
-    return roles.summarise(ds)
-
-
-def posteval_dataset(genotype, theta_n: int = paper.POSTEVAL_THETA_N,
-                     trials_per_duplet: int = paper.POSTEVAL_TRIALS_PER_DUPLET, seed: int = 2002,
-                     noise_scale: float = 1.0, max_collisions: int = POSTEVAL_MAX_COLLISIONS) -> xr.Dataset:
-    """Post-evaluate one genotype on Theta_n duplets x trials_per_duplet; dims (duplet, trial)."""
-    from .. import evaluate, orientations
-
-    d = orientations.duplets(theta_n)
-    trials = evaluate.make_trials(seed, d, trials_per_duplet)
-    res = evaluate.evaluate(genotype, trials, noise_scale=noise_scale,
-                            world_overrides={"max_collisions": int(max_collisions)}).isel(genotype=0)
-    ds = to_duplet_trial(res, d, trials_per_duplet)
-    ds.attrs.update(_run_attrs(theta_n, trials_per_duplet, seed, noise_scale, max_collisions))
-    return ds
 
 
 # -------------------------------------------------------------- snapshots
@@ -128,19 +55,6 @@ def snapshot_steps(end_step: int, lead: int = GRIP_LEAD_STEPS) -> np.ndarray:
     third, half = int(round(T / 3)), int(round(T / 2))
     steps = np.array([0, third, half, max(half + 1, T - int(lead)), T])
     return np.maximum.accumulate(np.clip(steps, 0, T))
-
-
-def detected_phases(pos, heading, end_step, gripper, dt: float = 0.2):
-    """The behavioural phases of one recorded trial (``sbotlab.analyses.phases.detect_trial``).
-
-    pos (step, robot=2, xy=2) cm, heading (step, robot=2) degree.
-    """
-    from .phases import bearing_and_distance, detect_trial, turning_rate
-
-    heading = np.asarray(heading, dtype=np.float64)
-    omega = turning_rate(heading.T, dt)  # robot, step
-    bearing, distance = bearing_and_distance(np.asarray(pos, dtype=np.float64), heading)
-    return detect_trial(omega, bearing.T, distance, int(end_step), int(gripper))
 
 
 def phase_snapshot_steps(labels, end_step: int) -> np.ndarray | None:
@@ -187,10 +101,9 @@ def snapshot_dataset(genotype, seed: int = 5005, theta_n: int = paper.POSTEVAL_T
     their kind), asymmetric duplets preferred.  A kind with no trial is left
     out and says so in ``success_found`` / ``failure_found``.
     """
-    from .. import evaluate, orientations
+    from .. import evaluate
 
-    d = orientations.duplets(theta_n)
-    trials = evaluate.make_trials(seed, d, trials_per_duplet)
+    trials, _ = theta_trials(theta_n, trials_per_duplet, seed)
     rec = evaluate.record(genotype, trials, noise_scale=noise_scale,
                           world_overrides={"max_collisions": int(max_collisions)})
     ok = rec["gripper"].values >= 0
@@ -231,7 +144,7 @@ def snapshot_dataset(genotype, seed: int = 5005, theta_n: int = paper.POSTEVAL_T
         "n_recorded_success": int(ok.sum()),
         "success_found": int(picks["success"] is not None),
         "failure_found": int(picks["failure"] is not None),
-        **_run_attrs(theta_n, trials_per_duplet, seed, noise_scale, max_collisions),
+        **run_attrs(theta_n, trials_per_duplet, seed, noise_scale, max_collisions),
         "choice_rule": "typical trial: end step closest to the median of its kind, asymmetric duplets preferred "
                        "(for the successful trial: those whose detected phases include an RA phase, if any)",
     })

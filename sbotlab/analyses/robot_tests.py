@@ -34,12 +34,14 @@ outcome, attempts, the attempt of success, each attempt's kind (I1, I2,
 success) and whether a new RA-phase came before it, the time to connection,
 the time out of camera range and the collisions.
 
-RA-phase before an attempt: the phase rule of ``sbotlab.analyses.phases``
+RA-phase before an attempt: the phase rule of ``sbotlab.analyses.behaviour``
 (``PhaseRule``: near each other and at least one robot oscillating, for at
 least ``min_ra_steps`` steps) applied to the steps between the end of the
 previous attempt (the start of the trial, for the first) and the start of
 this one.  It is the paper's account of recovery: "Recovering from I1 can
 only be accomplished by returning to a new RA-phase".
+
+Layer: stage.  It imports the lower layers of ``sbotlab.analyses``, never another stage.
 """
 from __future__ import annotations
 
@@ -51,8 +53,8 @@ import xarray as xr
 from .. import contracts, evaluate, orientations, paper, protocol
 from ..cli import UsageError, check_seed, load_workflow_config, writable_output
 from ..io import write_dataset
-from .noise import load_chosen_genotype
-from .phases import PhaseRule, oscillating, turning_rate
+from .behaviour import PhaseRule, oscillating, turning_rate
+from .trials import load_chosen_genotype
 
 PROFILE_FIELDS = ("camera_distance_gain", "camera_distance_bias", "camera_range", "angle_noise_extra", "gs_miss_rate")
 OUTCOME_FLAGS = {"flag_values": np.arange(len(protocol.OUTCOMES), dtype=np.int8),

@@ -19,6 +19,9 @@ role ratio
     the higher of the two robots' frequencies of being the s-bot-gripper,
     among successful trials: ``max(n_L, n_R) / (n_L + n_R)``, between 0.5 and
     1.  Undefined (NaN) when no trial succeeded.
+
+Layer: lower (trial records).  ``records`` derives the summaries of
+``posteval.nc`` with it; it imports no other module of sbotlab.
 """
 from __future__ import annotations
 

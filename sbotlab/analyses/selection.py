@@ -31,19 +31,21 @@ The pool is split into ``chunks`` jobs (``sbotlab select-chunk``), one file
 each, merged by ``sbotlab select-merge`` into ``selection.nc``.  Every chunk
 measures its evaluation time, from which the merge reports seconds per pool
 member and per trial and a paper-scale estimate.
+
+Layer: stage.  It imports the lower layers of ``sbotlab.analyses``, never another stage.
 """
 from __future__ import annotations
 
-import platform
-import sys
 import time
 
 import numpy as np
 import xarray as xr
 
-from .. import contracts, paper
+from .. import contracts, machine, paper
 from ..cli import UsageError, check_positive, load_workflow_config, writable_output
+from ..estimate import paper_selection_core_hours
 from ..io import DatasetError, write_dataset
+from .trials import theta_trials
 
 EVOLUTION_VARS = ("best_genotype", "best_fitness", "reached_F100", "max_fitness")
 CHUNK_VARS = ("mean_fitness", "success_rate", "duplet_mean_fitness", "duplet_success_rate")
@@ -55,26 +57,6 @@ ROWS_PER_CALL = 16_384  # genotype x trial rows per evaluate() call (bounds memo
 
 
 # ------------------------------------------------------------------ pool
-
-
-def machine() -> str:
-    """A one-line description of the machine, for timing records."""
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as fh:
-            for line in fh:
-                if line.lower().startswith("model name"):
-                    cpu = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    try:
-        import jax
-
-        device = jax.devices()[0].platform
-    except Exception:  # pragma: no cover - jax always importable here
-        device = "?"
-    return f"{cpu}; jax device {device}; python {sys.version.split()[0]}"
 
 
 def check_evolution(evo: xr.Dataset, path="evolution dataset") -> xr.Dataset:
@@ -156,14 +138,6 @@ def chunk_index(n_members: int, chunks: int, k: int) -> np.ndarray:
     if int(k) != k or not 0 <= k < chunks:
         raise ValueError(f"chunk index must be in 0..{chunks - 1}, got {k!r}")
     return np.array_split(np.arange(n_members), int(chunks))[int(k)]
-
-
-def selection_trials(theta_n: int, trials_per_duplet: int, seed: int):
-    """The one trial set every pool member is evaluated on, and its duplets (radians)."""
-    from .. import evaluate, orientations
-
-    d = orientations.duplets(theta_n)
-    return evaluate.make_trials(seed, d, trials_per_duplet), d
 
 
 # ------------------------------------------------------------ evaluation
@@ -362,7 +336,7 @@ def chunk_dataset(evo: xr.Dataset, k: int, chunks: int, first_generation: int, s
     pool = pool_members(evo, first_generation, stride)
     idx = chunk_index(pool.sizes["member"], chunks, k)
     members = pool.isel(member=idx)
-    trials, d = selection_trials(theta_n, trials_per_duplet, seed)
+    trials, d = theta_trials(theta_n, trials_per_duplet, seed)
     t0 = time.perf_counter()
     racing = method == "racing"
     if len(idx) and racing:
@@ -424,24 +398,10 @@ def chunk_dataset(evo: xr.Dataset, k: int, chunks: int, first_generation: int, s
             "n_trials": int(len(trials)),
             "eval_seconds": float(wall),
             "seconds_per_member": spm,
-            "machine": machine(),
+            "machine": machine.description(),
         },
     )
     return ds
-
-
-def chunk_runtime_minutes(config: dict, seconds_per_trial: float = 3e-4, safety: float = 2.0) -> int:
-    """Upper bound on one select-chunk job's runtime (minutes) for a workflow config.
-
-    Assumes every run is pooled and ``seconds_per_trial`` on one core (a
-    trial that lasts all 250 steps), times ``safety``, plus 5 minutes.
-    """
-    ev, sel = config["evolution"], config["selection"]
-    per_run = max(0, -(-(int(ev["generations"]) - int(sel["first_generation"])) // int(sel["stride"])))
-    members = -(-int(ev["runs"]) * per_run // int(sel["chunks"]))
-    n = int(sel["theta_n"])
-    trials = n * (n + 1) // 2 * int(sel["trials_per_duplet"])
-    return max(10, int(members * trials * seconds_per_trial / 60 * safety) + 5)
 
 
 # ------------------------------------------------------------------ merge
@@ -534,7 +494,7 @@ def merge_chunks(evo: xr.Dataset, chunk_list, names=None) -> xr.Dataset:
         else int(a["n_trials"]) * len(mf),
         "seconds_per_member": spm,
         "seconds_per_trial": spt,
-        "paper_scale_estimate_core_hours": spt * paper.POOL_SIZE * paper_trials / 3600.0,
+        "paper_scale_estimate_core_hours": paper_selection_core_hours(spt),
         "paper_scale_estimate_note": (
             f"{paper.POOL_SIZE} pool members x {paper_trials} trials at the measured seconds per trial, on one core "
             "of the machine named in 'machine'; a batch of trials runs until its longest trial ends, so the "

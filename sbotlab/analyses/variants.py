@@ -11,6 +11,8 @@ normal-approximation interval of the mean difference holds 0.
 quantities the chapter reports, from each variant's datasets.
 
 ``sbotlab variants-figure``: the symmetric noise curves of all variants.
+
+Layer: stage.  It imports the lower layers of ``sbotlab.analyses``, never another stage.
 """
 from __future__ import annotations
 
@@ -23,45 +25,12 @@ import xarray as xr
 from .. import contracts
 from ..cli import check_positive, load_workflow_config, writable_output
 from ..io import DatasetError, write_dataset
+from .behaviour import PhaseRule, detect_trial, sign_change_events, trace_signals
+from .records import posteval_dataset
+from .statistics import median_ci, paired_tie, wilson
 
-Z95 = 1.959963984540054
 TIE_LEVEL = 0.95
-RESAMPLES = 2000
 RATIO_OF_ASYMMETRIC = 0.95  # the noise factor at which symmetric success reaches 95 % of asymmetric
-
-
-# ---------------------------------------------------------------- statistics
-
-
-def wilson(k, n, z: float = Z95):
-    """Wilson score interval of a binomial proportion k / n: (low, high); NaN for n = 0."""
-    k, n = float(k), float(n)
-    if n <= 0:
-        return float("nan"), float("nan")
-    p = k / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return centre - half, centre + half
-
-
-def median_ci(values, seed: int = 0, resamples: int = RESAMPLES):
-    """Median of the finite values and its 95 % percentile-bootstrap interval (resampling the values)."""
-    v = np.asarray(values, np.float64)
-    v = v[np.isfinite(v)]
-    if len(v) == 0:
-        return float("nan"), float("nan"), float("nan")
-    rng = np.random.default_rng(seed)
-    meds = np.median(v[rng.integers(0, len(v), (resamples, len(v)))], axis=1)
-    lo, hi = np.quantile(meds, [0.025, 0.975])
-    return float(np.median(v)), float(lo), float(hi)
-
-
-def paired_tie(f_member, f_chosen, z: float = Z95):
-    """(mean difference, half-width, tied) of per-trial fitness on the same trials."""
-    d = np.asarray(f_member, np.float64).ravel() - np.asarray(f_chosen, np.float64).ravel()
-    mean = float(d.mean())
-    half = float(z * d.std(ddof=1) / np.sqrt(len(d))) if len(d) > 1 else float("inf")
-    return mean, half, bool(abs(mean) <= half)
 
 
 def symmetric_reach(levels, asymmetric, symmetric, ratio: float = RATIO_OF_ASYMMETRIC) -> float:
@@ -83,8 +52,6 @@ def symmetric_reach(levels, asymmetric, symmetric, ratio: float = RATIO_OF_ASYMM
 def pool_roles(selection: xr.Dataset, evolution: xr.Dataset, top: int, theta_n: int, trials_per_duplet: int,
                seed: int, max_collisions: int) -> xr.Dataset:
     """Post-evaluate the ``top`` pool members; see the module docstring."""
-    from .posteval import posteval_dataset
-
     order = np.argsort(-selection["mean_fitness"].values, kind="stable")[: int(top)]
     chosen = int(selection["chosen_member"].values)
     if chosen in order:
@@ -312,15 +279,10 @@ def ra_diagnostics(traces: xr.Dataset, amplitudes=(10.0, 5.0, 2.5)) -> dict:
     (beyond 2.5 degree/s), and the share of near steps in which each robot
     keeps the other on its right (the paper's circling).
     """
-    from .phases import PhaseRule, bearing_and_distance, detect_trial, sign_change_events, turning_rate
-
     dt = float(traces["time"].values[1] - traces["time"].values[0])
-    heading = traces["heading"].values.astype(np.float64)
-    pos = traces["pos"].values.astype(np.float64)
     gripper = traces["gripper"].values.astype(int)
     end_step = traces["end_step"].values.astype(int)
-    omega = np.moveaxis(turning_rate(np.moveaxis(heading, 1, -1), dt), -1, 1)  # trial, step, robot
-    bearing, distance = bearing_and_distance(pos, heading)
+    omega, bearing, distance = trace_signals(traces["heading"].values, traces["pos"].values, dt)  # trial, step, robot
     ok = np.flatnonzero(gripper >= 0)
     out = {"n_success": int(len(ok)), "n_trials": int(len(gripper)), "amplitudes": list(map(float, amplitudes))}
     if len(ok) == 0:

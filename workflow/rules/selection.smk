@@ -5,7 +5,7 @@
 # method: racing drops clearly worse members after slices of the trial set.
 # The pool is split into `chunks` parallel jobs, merged by select_merge.
 SEL = config["selection"]
-from sbotlab.analyses.selection import chunk_runtime_minutes
+from sbotlab.estimate import chunk_runtime_minutes
 
 SELECTION_CHUNKS = [f"{DATA}/selection/chunk{k}.nc" for k in range(SEL["chunks"])]
 
