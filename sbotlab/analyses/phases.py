@@ -38,6 +38,7 @@ ROLES = ("gripper", "grippee")
 TRACE_CONDITIONS = ("asymmetric", "symmetric")
 GROUPS = ("asymmetric", "symmetric", "all")
 OUTCOMES = ("success", "failure", "all")
+QUANTILES = [0.25, 0.5, 0.75]  # of |y_L - y_R| per trace condition
 TRACE_FLOAT_VARS = ("pos", "heading", "aperture", "y", "inputs", "outputs")
 
 
@@ -98,128 +99,127 @@ def set_encoding(ds: xr.Dataset, encoding: dict) -> xr.Dataset:
 # ---------------------------------------------------------------- the analysis
 
 
-def analyse(traces: xr.Dataset, rule: PhaseRule = PhaseRule(), role_rule: RoleRule = RoleRule()) -> xr.Dataset:
-    """The ``phases.nc`` dataset from a ``traces.nc`` dataset."""
+class TraceData(NamedTuple):
+    """What the analysis reads from ``traces.nc``, with the behavioural signals derived from it."""
+
+    dt: float  # s per step
+    time: np.ndarray  # (step,) s
+    gripper: np.ndarray  # (trial,) 0 L, 1 R, -1 none
+    end_step: np.ndarray  # (trial,)
+    condition: np.ndarray  # (trial,) str
+    y: np.ndarray  # (trial, step, robot, neuron) hidden states
+    act: np.ndarray  # (trial, step, robot, neuron) Z(y + bias)
+    omega: np.ndarray  # (trial, step, robot) turning rate, degree/s
+    bearing: np.ndarray  # (trial, step, robot) degree
+    distance: np.ndarray  # (trial, step) cm
+
+    @property
+    def success(self) -> np.ndarray:
+        return self.gripper >= 0
+
+    def group_masks(self) -> dict:
+        """{group: trial mask} for GROUPS."""
+        n = len(self.gripper)
+        return {"asymmetric": self.condition == "asymmetric", "symmetric": self.condition == "symmetric",
+                "all": np.ones(n, bool)}
+
+
+class Phases(NamedTuple):
+    """The detected phases of every trial (``behaviour.detect_trial``)."""
+
+    t_ra: np.ndarray  # (trial,) int32, -1 if skipped
+    t_gp: np.ndarray  # (trial,) int32, -1 for a failure
+    skipped: np.ndarray  # (trial,) bool
+    labels: np.ndarray  # (trial, step) int8
+
+
+def read_traces(traces: xr.Dataset) -> TraceData:
+    """The arrays of a ``traces.nc`` dataset in float64, and the robots' behavioural signals."""
     from .. import ctrnn
 
     dt = float(traces["time"].values[1] - traces["time"].values[0])
-    fs = 1.0 / dt
-    N = traces.sizes["trial"]
-    n_steps = traces.sizes["step"]
     heading = traces["heading"].values.astype(np.float64)  # trial, step, robot
     pos = traces["pos"].values.astype(np.float64)  # trial, step, robot, xy
     y = traces["y"].values.astype(np.float64)  # trial, step, robot, neuron
-    gripper = traces["gripper"].values.astype(int)
-    end_step = traces["end_step"].values.astype(int)
-    condition = np.asarray(traces["condition"].values).astype(str)
     bias = np.asarray(ctrnn.decode(np.asarray(traces["genotype"].values, np.float32)).bias, np.float64)
-    act = 1.0 / (1.0 + np.exp(-(y + bias)))  # Z(y + bias): trial, step, robot, neuron
+    omega, bearing, distance = trace_signals(heading, pos, dt)
+    return TraceData(
+        dt=dt, time=traces["time"].values, gripper=traces["gripper"].values.astype(int),
+        end_step=traces["end_step"].values.astype(int), condition=np.asarray(traces["condition"].values).astype(str),
+        y=y, act=1.0 / (1.0 + np.exp(-(y + bias))), omega=omega, bearing=bearing, distance=distance,
+    )
 
-    omega, bearing, distance = trace_signals(heading, pos, dt)  # trial, step, robot (distance: trial, step)
 
+def detect_phases(tr: TraceData, rule: PhaseRule = PhaseRule()) -> Phases:
+    """The phases of every trial, detected from its behaviour."""
+    N, n_steps = tr.distance.shape
     t_ra = np.full(N, -1, np.int32)
     t_gp = np.full(N, -1, np.int32)
     skipped = np.zeros(N, bool)
     labels = np.full((N, n_steps), -1, np.int8)
-    durations = np.full((N, len(PHASES)), np.nan)
+    for n in range(N):
+        ph = detect_trial(tr.omega[n].T, tr.bearing[n].T, tr.distance[n], tr.end_step[n], tr.gripper[n], rule)
+        t_ra[n], t_gp[n], skipped[n], labels[n] = ph.t_ra, ph.t_gp, ph.ra_skipped, ph.labels
+    return Phases(t_ra, t_gp, skipped, labels)
+
+
+def _role_robots(gripper: int) -> tuple[int, int]:
+    """(the gripper's robot index, the grippee's), the order of ROLES."""
+    return gripper, 1 - gripper
+
+
+def trial_records(traces: xr.Dataset, tr: TraceData) -> dict[str, xr.DataArray]:
+    """Each trial's outcome and orientations."""
+    return {
+        "gripper": xr.DataArray(tr.gripper.astype(np.int8), dims="trial",
+                                attrs={"long_name": "gripping robot: 0 L, 1 R, -1 none"}),
+        "success": xr.DataArray(tr.success, dims="trial"),
+        "end_step": xr.DataArray(tr.end_step.astype(np.int32), dims="trial"),
+        "alpha": xr.DataArray(traces["alpha"].values, dims="trial", attrs={"units": "degree"}),
+        "beta": xr.DataArray(traces["beta"].values, dims="trial", attrs={"units": "degree"}),
+    }
+
+
+def phase_records(ph: Phases) -> dict[str, xr.DataArray]:
+    """The detected phases: their first steps, RA skips and step labels."""
+    return {
+        "t_ra": xr.DataArray(ph.t_ra, dims="trial", attrs={"long_name": "first RA-phase step, -1 if skipped"}),
+        "t_gripping": xr.DataArray(ph.t_gp, dims="trial",
+                                   attrs={"long_name": "first gripping-phase step, -1 for failures"}),
+        "ra_skipped": xr.DataArray(ph.skipped, dims="trial"),
+        "phase_label": xr.DataArray(ph.labels, dims=("trial", "step"),
+                                    attrs={"long_name": "0 starting, 1 RA, 2 gripping, 3 grip, -1 outside the trial"}),
+    }
+
+
+def phase_durations(tr: TraceData, ph: Phases) -> xr.DataArray:
+    """Seconds each trial spends in each phase; NaN for the gripping phase of a failure."""
+    durations = np.full((len(tr.gripper), len(PHASES)), np.nan)
+    for n in range(len(tr.gripper)):
+        for p in range(len(PHASES)):
+            durations[n, p] = np.sum(ph.labels[n] == p) * tr.dt
+        if tr.gripper[n] < 0:
+            durations[n, 2] = np.nan  # no gripping phase in a failed trial
+    return xr.DataArray(durations, dims=("trial", "phase"),
+                        attrs={"units": "s", "long_name": "phase duration (NaN: no such phase)"})
+
+
+def ra_oscillation(tr: TraceData, ph: Phases, rule: PhaseRule = PhaseRule()) -> dict[str, xr.DataArray]:
+    """The RA phase's turning rate: dominant frequency per successful trial and role, mean spectrum per role."""
+    fs = 1.0 / tr.dt
+    N = len(tr.gripper)
     freq = np.full((N, len(ROLES)), np.nan)
     spectra = {r: [] for r in ROLES}
     spec_freq = None
-    act_trial = np.full((N, len(ROLES), len(PHASES), ctrnn.N_HIDDEN), np.nan)
-    for n in range(N):
-        ph = detect_trial(omega[n].T, bearing[n].T, distance[n], end_step[n], gripper[n], rule)
-        t_ra[n], t_gp[n], skipped[n], labels[n] = ph.t_ra, ph.t_gp, ph.ra_skipped, ph.labels
-        for p in range(len(PHASES)):
-            durations[n, p] = np.sum(ph.labels == p) * dt
-        if gripper[n] < 0:
-            durations[n, 2] = np.nan  # no gripping phase in a failed trial
-            continue
-        g = gripper[n]
-        role_robot = (g, 1 - g)
-        for p in range(len(PHASES)):
-            mask = ph.labels == p
-            if mask.any():
-                for r, robot in enumerate(role_robot):
-                    act_trial[n, r, p] = act[n, mask, robot].mean(axis=0)
-        ra = ph.labels == 1
+    for n in np.flatnonzero(tr.success):
+        ra = ph.labels[n] == 1
         if ra.sum() >= rule.min_spectrum_steps:
-            for r, robot in enumerate(role_robot):
-                f_peak, f, p = dominant_frequency(omega[n, ra, robot], fs)
+            for r, robot in enumerate(_role_robots(tr.gripper[n])):
+                f_peak, f, p = dominant_frequency(tr.omega[n, ra, robot], fs)
                 freq[n, r] = f_peak
                 spec_freq = f
                 if np.isfinite(f_peak):
                     spectra[ROLES[r]].append(p / p.sum())
-
-    success = gripper >= 0
-    group_masks = {"asymmetric": condition == "asymmetric", "symmetric": condition == "symmetric", "all": np.ones(N, bool)}
-    outcome_masks = {"success": success, "failure": ~success, "all": np.ones(N, bool)}
-
-    # Activation by role and phase: trial means, averaged over successful trials having that phase.
-    valid = np.isfinite(act_trial[..., 0])  # trial, role, phase
-    activation_n = valid.sum(axis=0).astype(np.int32)
-    activation = np.full((len(ROLES), len(PHASES), ctrnn.N_HIDDEN), np.nan)
-    for r in range(len(ROLES)):
-        for p in range(len(PHASES)):
-            if activation_n[r, p]:
-                activation[r, p] = act_trial[valid[:, r, p], r, p].mean(axis=0)
-
-    # Symmetry breaking: |y_L - y_R| over time.
-    active_step = np.arange(n_steps)[None, :] <= end_step[:, None]
-    ydist = np.linalg.norm(y[:, :, 0] - y[:, :, 1], axis=-1)
-    ydist = np.where(active_step, ydist, np.nan)
-    growth = np.full(N, np.nan)
-    growth_pre = np.full(N, np.nan)
-    time = traces["time"].values
-    for n in range(N):
-        ra = (labels[n] == 1) & (ydist[n] > 0)
-        if ra.sum() >= rule.min_ra_steps:
-            growth[n] = np.polyfit(time[ra], np.log(ydist[n, ra]), 1)[0]
-        growth_pre[n] = _growth_before_grip(time, ydist[n], t_gp[n] if t_gp[n] > 0 else end_step[n], rule.min_ra_steps)
-    curves = np.full((len(TRACE_CONDITIONS), 3, n_steps), np.nan)
-    curve_n = np.zeros((len(TRACE_CONDITIONS), n_steps), np.int32)
-    for c, cond in enumerate(TRACE_CONDITIONS):
-        sel = ydist[group_masks[cond]]
-        curve_n[c] = np.sum(np.isfinite(sel), axis=0)
-        if len(sel):
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN steps after every trial ended
-                curves[c] = np.nanquantile(sel, [0.25, 0.5, 0.75], axis=0)
-
-    # Role predictability: linear discriminant on y_L - y_R at step t (trials still running).
-    feats = y[:, :, 0] - y[:, :, 1]
-    label_l = (gripper == 0).astype(int)
-    accuracy = np.full((len(GROUPS), n_steps), np.nan)
-    chance = np.full((len(GROUPS), n_steps), np.nan)
-    n_used = np.zeros((len(GROUPS), n_steps), np.int32)
-    t_predict = np.full(len(GROUPS), np.nan)
-    for k, grp in enumerate(GROUPS):
-        for t in range(n_steps):
-            use = group_masks[grp] & success & (end_step > t)
-            n_used[k, t] = int(use.sum())
-            if not use.any():
-                continue
-            frac = label_l[use].mean()
-            chance[k, t] = max(frac, 1 - frac)
-            accuracy[k, t] = cv_accuracy(feats[use, t], label_l[use], role_rule.folds, role_rule.shrinkage, role_rule.seed)
-        ok = np.flatnonzero(accuracy[k] >= role_rule.accuracy_threshold)
-        if len(ok):
-            t_predict[k] = time[ok[0]]
-
-    # Counts and RA-skip fractions.
-    n_trials = np.array([group_masks[g].sum() for g in GROUPS], np.int32)
-    n_success = np.array([(group_masks[g] & success).sum() for g in GROUPS], np.int32)
-    n_grip_l = np.array([(group_masks[g] & (gripper == 0)).sum() for g in GROUPS], np.int32)
-    n_grip_r = np.array([(group_masks[g] & (gripper == 1)).sum() for g in GROUPS], np.int32)
-    skip_frac = np.full((len(GROUPS), len(OUTCOMES)), np.nan)
-    skip_n = np.zeros((len(GROUPS), len(OUTCOMES)), np.int32)
-    for i, g in enumerate(GROUPS):
-        for j, o in enumerate(OUTCOMES):
-            m = group_masks[g] & outcome_masks[o]
-            skip_n[i, j] = int(m.sum())
-            if m.any():
-                skip_frac[i, j] = skipped[m].mean()
-
-    # Mean RA spectra per role.
     if spec_freq is None:
         from scipy.signal import periodogram
 
@@ -228,81 +228,205 @@ def analyse(traces: xr.Dataset, rule: PhaseRule = PhaseRule(), role_rule: RoleRu
     for r, role in enumerate(ROLES):
         if spectra[role]:
             mean_spec[r] = np.mean(spectra[role], axis=0)
+    return {
+        "ra_frequency": xr.DataArray(freq, dims=("trial", "role"), attrs={
+            "units": "Hz", "long_name": "dominant frequency of the turning rate in the RA phase"}),
+        "ra_spectrum": xr.DataArray(
+            mean_spec, dims=("role", "frequency"),
+            coords={"frequency": ("frequency", spec_freq, {"units": "Hz"})},
+            attrs={"long_name": "mean normalised periodogram of the RA turning rate"}),
+    }
 
-    ex = _example_trial(success, skipped, durations, labels)
-    ex_act = act[ex] if ex >= 0 else np.full((n_steps, 2, ctrnn.N_HIDDEN), np.nan)
-    ex_labels = labels[ex] if ex >= 0 else np.full(n_steps, -1, np.int8)
-    ex_omega = omega[ex] if ex >= 0 else np.full((n_steps, 2), np.nan)
 
+def activation_by_role(tr: TraceData, ph: Phases) -> dict[str, xr.DataArray]:
+    """Mean activation per role, phase and neuron: trial means, averaged over successful trials having that phase."""
+    N, n_neurons = len(tr.gripper), tr.act.shape[-1]
+    act_trial = np.full((N, len(ROLES), len(PHASES), n_neurons), np.nan)
+    for n in np.flatnonzero(tr.success):
+        for p in range(len(PHASES)):
+            mask = ph.labels[n] == p
+            if mask.any():
+                for r, robot in enumerate(_role_robots(tr.gripper[n])):
+                    act_trial[n, r, p] = tr.act[n, mask, robot].mean(axis=0)
+    valid = np.isfinite(act_trial[..., 0])  # trial, role, phase
+    activation_n = valid.sum(axis=0).astype(np.int32)
+    activation = np.full((len(ROLES), len(PHASES), n_neurons), np.nan)
+    for r in range(len(ROLES)):
+        for p in range(len(PHASES)):
+            if activation_n[r, p]:
+                activation[r, p] = act_trial[valid[:, r, p], r, p].mean(axis=0)
+    return {
+        "activation": xr.DataArray(activation, dims=("role", "phase", "neuron"),
+                                   attrs={"long_name": "mean Z(y + bias) per neuron (mean of trial means)"}),
+        "activation_n": xr.DataArray(activation_n, dims=("role", "phase"),
+                                     attrs={"long_name": "successful trials with that phase"}),
+    }
+
+
+def symmetry_breaking(tr: TraceData, ph: Phases, rule: PhaseRule = PhaseRule()) -> dict[str, xr.DataArray]:
+    """|y_L - y_R| over time: per trial, its quartiles per trace condition, and its growth rates."""
+    N, n_steps = ph.labels.shape
+    active_step = np.arange(n_steps)[None, :] <= tr.end_step[:, None]
+    ydist = np.linalg.norm(tr.y[:, :, 0] - tr.y[:, :, 1], axis=-1)
+    ydist = np.where(active_step, ydist, np.nan)
+    growth = np.full(N, np.nan)
+    growth_pre = np.full(N, np.nan)
+    for n in range(N):
+        ra = (ph.labels[n] == 1) & (ydist[n] > 0)
+        if ra.sum() >= rule.min_ra_steps:
+            growth[n] = np.polyfit(tr.time[ra], np.log(ydist[n, ra]), 1)[0]
+        limit = ph.t_gp[n] if ph.t_gp[n] > 0 else tr.end_step[n]
+        growth_pre[n] = _growth_before_grip(tr.time, ydist[n], limit, rule.min_ra_steps)
+    curves = np.full((len(TRACE_CONDITIONS), 3, n_steps), np.nan)
+    curve_n = np.zeros((len(TRACE_CONDITIONS), n_steps), np.int32)
+    masks = tr.group_masks()
+    for c, cond in enumerate(TRACE_CONDITIONS):
+        sel = ydist[masks[cond]]
+        curve_n[c] = np.sum(np.isfinite(sel), axis=0)
+        if len(sel):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN steps after every trial ended
+                curves[c] = np.nanquantile(sel, QUANTILES, axis=0)
+    return {
+        "ydist": xr.DataArray(ydist.astype(np.float32), dims=("trial", "step"),
+                              attrs={"long_name": "|y_L - y_R| (Euclidean)"}),
+        "ydist_quantiles": xr.DataArray(curves, dims=("trace_condition", "quantile", "step")),
+        "ydist_n": xr.DataArray(curve_n, dims=("trace_condition", "step"),
+                                attrs={"long_name": "trials running at that step"}),
+        "growth_rate": xr.DataArray(growth, dims="trial", attrs={
+            "units": "1/s", "long_name": "slope of log |y_L - y_R| in the RA phase"}),
+        "growth_rate_pregrip": xr.DataArray(growth_pre, dims="trial", attrs={
+            "units": "1/s",
+            "long_name": "slope of log |y_L - y_R| from step 1 until it first reaches 90 % of its maximum "
+                         "before the gripping phase (the trial end for failures)"}),
+    }
+
+
+def role_predictability(tr: TraceData, role_rule: RoleRule = RoleRule()) -> dict[str, xr.DataArray]:
+    """Cross-validated prediction of the gripper from y_L - y_R at each step (successful trials still running)."""
+    n_steps = tr.y.shape[1]
+    feats = tr.y[:, :, 0] - tr.y[:, :, 1]
+    label_l = (tr.gripper == 0).astype(int)
+    accuracy = np.full((len(GROUPS), n_steps), np.nan)
+    chance = np.full((len(GROUPS), n_steps), np.nan)
+    n_used = np.zeros((len(GROUPS), n_steps), np.int32)
+    t_predict = np.full(len(GROUPS), np.nan)
+    masks = tr.group_masks()
+    for k, grp in enumerate(GROUPS):
+        for t in range(n_steps):
+            use = masks[grp] & tr.success & (tr.end_step > t)
+            n_used[k, t] = int(use.sum())
+            if not use.any():
+                continue
+            frac = label_l[use].mean()
+            chance[k, t] = max(frac, 1 - frac)
+            accuracy[k, t] = cv_accuracy(feats[use, t], label_l[use], role_rule.folds, role_rule.shrinkage,
+                                         role_rule.seed)
+        ok = np.flatnonzero(accuracy[k] >= role_rule.accuracy_threshold)
+        if len(ok):
+            t_predict[k] = tr.time[ok[0]]
+    return {
+        "role_accuracy": xr.DataArray(accuracy, dims=("group", "step"), attrs={
+            "long_name": f"{role_rule.folds}-fold CV accuracy of a linear discriminant predicting the gripper "
+                         "from y_L - y_R"}),
+        "role_chance": xr.DataArray(chance, dims=("group", "step"), attrs={"long_name": "majority-class fraction"}),
+        "role_n": xr.DataArray(n_used, dims=("group", "step"), attrs={"long_name": "successful trials still running"}),
+        "role_predictable_time": xr.DataArray(t_predict, dims="group", attrs={
+            "units": "s", "long_name": f"first time CV accuracy >= {role_rule.accuracy_threshold}"}),
+    }
+
+
+def group_counts(tr: TraceData) -> dict[str, xr.DataArray]:
+    """Trials, successes and each robot's grips per group."""
+    masks = tr.group_masks()
+
+    def count(extra):
+        return xr.DataArray(np.array([(masks[g] & extra).sum() for g in GROUPS], np.int32), dims="group")
+
+    return {"n_trials": count(True), "n_success": count(tr.success),
+            "n_gripper_L": count(tr.gripper == 0), "n_gripper_R": count(tr.gripper == 1)}
+
+
+def ra_skips(tr: TraceData, ph: Phases) -> dict[str, xr.DataArray]:
+    """The fraction of trials that skip the RA phase, per group and outcome."""
+    masks = tr.group_masks()
+    outcome_masks = {"success": tr.success, "failure": ~tr.success, "all": np.ones(len(tr.gripper), bool)}
+    skip_frac = np.full((len(GROUPS), len(OUTCOMES)), np.nan)
+    skip_n = np.zeros((len(GROUPS), len(OUTCOMES)), np.int32)
+    for i, g in enumerate(GROUPS):
+        for j, o in enumerate(OUTCOMES):
+            m = masks[g] & outcome_masks[o]
+            skip_n[i, j] = int(m.sum())
+            if m.any():
+                skip_frac[i, j] = ph.skipped[m].mean()
+    return {
+        "ra_skip_fraction": xr.DataArray(skip_frac, dims=("group", "outcome"),
+                                         attrs={"long_name": "fraction of trials that skip the RA phase"}),
+        "ra_skip_n": xr.DataArray(skip_n, dims=("group", "outcome"), attrs={"long_name": "trials behind the fraction"}),
+    }
+
+
+def example(tr: TraceData, ph: Phases, durations) -> tuple[int, dict[str, xr.DataArray]]:
+    """The example trial (``_example_trial``; -1 if none succeeded) and its activations, labels and turning rates."""
+    ex = _example_trial(tr.success, ph.skipped, np.asarray(durations), ph.labels)
+    n_steps, n_neurons = tr.act.shape[1], tr.act.shape[-1]
+    ex_act = tr.act[ex] if ex >= 0 else np.full((n_steps, 2, n_neurons), np.nan)
+    ex_labels = ph.labels[ex] if ex >= 0 else np.full(n_steps, -1, np.int8)
+    ex_omega = tr.omega[ex] if ex >= 0 else np.full((n_steps, 2), np.nan)
+    return ex, {
+        "example_activation": xr.DataArray(ex_act, dims=("step", "robot", "neuron"),
+                                           attrs={"long_name": "Z(y + bias) in the example trial"}),
+        "example_phase": xr.DataArray(ex_labels, dims="step"),
+        "example_turning_rate": xr.DataArray(ex_omega, dims=("step", "robot"), attrs={"units": "degree/s"}),
+    }
+
+
+def analyse(traces: xr.Dataset, rule: PhaseRule = PhaseRule(), role_rule: RoleRule = RoleRule()) -> xr.Dataset:
+    """The ``phases.nc`` dataset from a ``traces.nc`` dataset, assembled from the per-quantity functions above."""
+    tr = read_traces(traces)
+    ph = detect_phases(tr, rule)
+    durations = phase_durations(tr, ph)
+    oscillation = ra_oscillation(tr, ph, rule)
+    ex, example_vars = example(tr, ph, durations)
+    parts = {
+        **trial_records(traces, tr),
+        **phase_records(ph),
+        "duration": durations,
+        **oscillation,
+        **activation_by_role(tr, ph),
+        **symmetry_breaking(tr, ph, rule),
+        **role_predictability(tr, role_rule),
+        **group_counts(tr),
+        **ra_skips(tr, ph),
+        **example_vars,
+    }
+    frequency = oscillation["ra_spectrum"]["frequency"]
     coords = {
-        "trial": ("trial", np.arange(N)),
-        "condition": ("trial", condition),
+        "trial": ("trial", np.arange(len(tr.gripper))),
+        "condition": ("trial", tr.condition),
         "step": ("step", traces["step"].values),
-        "time": ("step", time, {"units": "s"}),
+        "time": ("step", tr.time, {"units": "s"}),
         "phase": ("phase", list(PHASES)),
         "role": ("role", list(ROLES)),
-        "neuron": ("neuron", np.arange(1, ctrnn.N_HIDDEN + 1)),
+        "neuron": ("neuron", np.arange(1, tr.y.shape[-1] + 1)),
         "group": ("group", list(GROUPS)),
         "outcome": ("outcome", list(OUTCOMES)),
         "trace_condition": ("trace_condition", list(TRACE_CONDITIONS)),
-        "quantile": ("quantile", [0.25, 0.5, 0.75]),
-        "frequency": ("frequency", spec_freq, {"units": "Hz"}),
+        "quantile": ("quantile", QUANTILES),
+        "frequency": ("frequency", frequency.values, frequency.attrs),
         "robot": ("robot", ["L", "R"]),
     }
-    ds = xr.Dataset(
-        {
-            "gripper": ("trial", gripper.astype(np.int8), {"long_name": "gripping robot: 0 L, 1 R, -1 none"}),
-            "success": ("trial", success),
-            "end_step": ("trial", end_step.astype(np.int32)),
-            "alpha": ("trial", traces["alpha"].values, {"units": "degree"}),
-            "beta": ("trial", traces["beta"].values, {"units": "degree"}),
-            "t_ra": ("trial", t_ra, {"long_name": "first RA-phase step, -1 if skipped"}),
-            "t_gripping": ("trial", t_gp, {"long_name": "first gripping-phase step, -1 for failures"}),
-            "ra_skipped": ("trial", skipped),
-            "duration": (("trial", "phase"), durations, {"units": "s", "long_name": "phase duration (NaN: no such phase)"}),
-            "phase_label": (("trial", "step"), labels,
-                            {"long_name": "0 starting, 1 RA, 2 gripping, 3 grip, -1 outside the trial"}),
-            "ra_frequency": (("trial", "role"), freq,
-                             {"units": "Hz", "long_name": "dominant frequency of the turning rate in the RA phase"}),
-            "ra_spectrum": (("role", "frequency"), mean_spec,
-                            {"long_name": "mean normalised periodogram of the RA turning rate"}),
-            "activation": (("role", "phase", "neuron"), activation,
-                           {"long_name": "mean Z(y + bias) per neuron (mean of trial means)"}),
-            "activation_n": (("role", "phase"), activation_n, {"long_name": "successful trials with that phase"}),
-            "ydist": (("trial", "step"), ydist.astype(np.float32), {"long_name": "|y_L - y_R| (Euclidean)"}),
-            "ydist_quantiles": (("trace_condition", "quantile", "step"), curves),
-            "ydist_n": (("trace_condition", "step"), curve_n, {"long_name": "trials running at that step"}),
-            "growth_rate": ("trial", growth, {"units": "1/s", "long_name": "slope of log |y_L - y_R| in the RA phase"}),
-            "growth_rate_pregrip": ("trial", growth_pre, {
-                "units": "1/s",
-                "long_name": "slope of log |y_L - y_R| from step 1 until it first reaches 90 % of its maximum "
-                             "before the gripping phase (the trial end for failures)"}),
-            "role_accuracy": (("group", "step"), accuracy,
-                              {"long_name": f"{role_rule.folds}-fold CV accuracy of a linear discriminant predicting the gripper from y_L - y_R"}),
-            "role_chance": (("group", "step"), chance, {"long_name": "majority-class fraction"}),
-            "role_n": (("group", "step"), n_used, {"long_name": "successful trials still running"}),
-            "role_predictable_time": ("group", t_predict,
-                                      {"units": "s", "long_name": f"first time CV accuracy >= {role_rule.accuracy_threshold}"}),
-            "n_trials": ("group", n_trials),
-            "n_success": ("group", n_success),
-            "n_gripper_L": ("group", n_grip_l),
-            "n_gripper_R": ("group", n_grip_r),
-            "ra_skip_fraction": (("group", "outcome"), skip_frac, {"long_name": "fraction of trials that skip the RA phase"}),
-            "ra_skip_n": (("group", "outcome"), skip_n, {"long_name": "trials behind the fraction"}),
-            "example_activation": (("step", "robot", "neuron"), ex_act, {"long_name": "Z(y + bias) in the example trial"}),
-            "example_phase": ("step", ex_labels),
-            "example_turning_rate": (("step", "robot"), ex_omega, {"units": "degree/s"}),
-        },
+    return xr.Dataset(
+        {name: (da.dims, da.values, da.attrs) for name, da in parts.items()},
         coords=coords,
         attrs={
             "example_trial": int(ex),
-            "example_gripper": int(gripper[ex]) if ex >= 0 else -1,
+            "example_gripper": int(tr.gripper[ex]) if ex >= 0 else -1,
             **{f"rule_{k}": v for k, v in rule._asdict().items()},
             **{f"role_{k}": v for k, v in role_rule._asdict().items()},
             "noise_scale": float(traces.attrs.get("noise_scale", np.nan)),
         },
     )
-    return ds
 
 
 def _growth_before_grip(time, ydist, limit, min_points):
