@@ -68,10 +68,10 @@ kernelspec:
 
 ```{code-cell} ipython3
 import numpy as np, pandas as pd, matplotlib.pyplot as plt, xarray as xr
-from sbotlab import book, plots
+from sbotlab import chapter, plots
 fig, ax = plt.subplots()
 ax.plot(np.arange(100))
-book.show_figure(fig, "a sample figure")
+chapter.show_figure(fig, "a sample figure")
 ```
 """
 # Rules whose jobs run the engine, figure rules, and chapters; any other rule is a data job.

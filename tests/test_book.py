@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from sbotlab import book, contracts, io
+from sbotlab import book_dag, book_run, chapter, contracts, io, reproducibility
 
 from conftest import REPO, copy_worktree, snakemake
 
@@ -63,23 +63,23 @@ def test_toc_files_lists_every_entry_in_reading_order(tmp_path):
         "        sections:\n          - file: one_a\n      - file: two\n  - caption: B\n    chapters:\n"
         "      - file: three.ipynb\n      - url: https://example.org\n"
     )
-    assert book.toc_files(toc) == ["intro", "one", "one_a", "two", "three"]
+    assert book_dag.toc_files(toc) == ["intro", "one", "one_a", "two", "three"]
 
 
 def test_front_matter_declares_notebook_and_datasets(tmp_path):
     nb = notebook(tmp_path / "a.md", "# A\n", datasets=("evolution.nc", "posteval.nc"))
     plain = tmp_path / "b.md"
     plain.write_text("# B\n\nno front matter\n")
-    assert book.is_notebook(nb) and not book.is_notebook(plain)
-    assert book.notebook_datasets(nb) == ["evolution.nc", "posteval.nc"]
-    assert book.notebook_datasets(plain) == [] and book.notebook_figures(nb) == []
+    assert book_dag.is_notebook(nb) and not book_dag.is_notebook(plain)
+    assert book_dag.notebook_datasets(nb) == ["evolution.nc", "posteval.nc"]
+    assert book_dag.notebook_datasets(plain) == [] and book_dag.notebook_figures(nb) == []
     bad = notebook(tmp_path / "c.md", "# C\n", datasets=("../secret.nc",))
     with pytest.raises(ValueError, match="datasets"):
-        book.notebook_datasets(bad)
+        book_dag.notebook_datasets(bad)
 
 
 def test_chapters_of_the_book_exist_and_are_notebooks():
-    pages = book.chapters(REPO / "book")
+    pages = book_dag.chapters(REPO / "book")
     for name in CORE_CHAPTERS:
         assert name in pages, f"{name} missing from book/_toc.yml"
     assert pages["reconstruction"] is False  # a plain page, never executed
@@ -92,7 +92,7 @@ def test_chapters_reports_a_missing_file(tmp_path):
     (tmp_path / "_toc.yml").write_text("format: jb-book\nroot: intro\nchapters:\n  - file: gone\n")
     (tmp_path / "intro.md").write_text("# Intro\n")
     with pytest.raises(FileNotFoundError, match="gone"):
-        book.chapters(tmp_path)
+        book_dag.chapters(tmp_path)
 
 
 # ----------------------------------------------------------------- helpers
@@ -101,9 +101,9 @@ def test_chapters_reports_a_missing_file(tmp_path):
 def test_table_renders_with_the_theme_s_class_and_right_aligned_numbers():
     import pandas as pd
 
-    t = book.table(pd.DataFrame({"stage": ["evolution", "noise"], "trial-steps": [2.0e11, 9.75e6],
+    t = chapter.table(pd.DataFrame({"stage": ["evolution", "noise"], "trial-steps": [2.0e11, 9.75e6],
                                  "core time": [55.4, 0.0027], "jobs": [11, 3]}),
-                   formats={"core time": book.format_hours})
+                   formats={"core time": chapter.format_hours})
     html = t._repr_html_()
     assert html.startswith('<table class="table sbotlab-table">')
     assert '<th class="text-right">trial-steps</th>' in html and "<th>stage</th>" in html
@@ -118,13 +118,13 @@ def test_table_renders_with_the_theme_s_class_and_right_aligned_numbers():
     (0.0, "0"), (7, "7"), (float("nan"), "n/a"), (None, "–"), (True, "yes"),
 ])
 def test_format_number(value, text):
-    assert book.format_number(value) == text
+    assert chapter.format_number(value) == text
 
 
 def test_format_hours_never_says_zero():
-    assert book.format_hours(0.0001) == "0.36 s"
-    assert book.format_hours(0.5) == "30 min"
-    assert book.format_hours(14.5) == "14.5 h"
+    assert chapter.format_hours(0.0001) == "0.36 s"
+    assert chapter.format_hours(0.5) == "30 min"
+    assert chapter.format_hours(14.5) == "14.5 h"
 
 
 def test_scorecard_table_links_chapters_and_states_unknown_reasons():
@@ -134,7 +134,7 @@ def test_scorecard_table_links_chapters_and_states_unknown_reasons():
                         "evolution"),
             compare.Row("claim b", "95 %", "60 %", "36 duplets", compare.Verdict(compare.NOT_REPRODUCED),
                         "posteval", "posteval.html#where-this-build-differs-and-why")]
-    html = book.ScorecardTable(rows)._repr_html_()
+    html = chapter.ScorecardTable(rows)._repr_html_()
     assert html.count("<tr>") == 3 and '<a href="evolution.html">Evolution</a>' in html
     assert 'class="sbotlab-verdict not-reproduced"' in html and "reason: unknown" in html
     assert 'href="posteval.html#where-this-build-differs-and-why"' in html
@@ -151,9 +151,9 @@ def test_dataset_digest_ignores_provenance_time_but_not_data(tmp_path):
     ds2["x"][2] = np.nextafter(2.0, 3.0)  # one bit in one value
     c = io.write_dataset(ds2, tmp_path / "c.nc", config={"k": 1}, seed=3)
     d = io.write_dataset(ds, tmp_path / "d.nc", config={"k": 2}, seed=3)  # another config is another dataset
-    assert book.dataset_digest(a) == book.dataset_digest(b)
-    assert book.dataset_digest(a) != book.dataset_digest(c)
-    assert book.dataset_digest(a) != book.dataset_digest(d)
+    assert io.dataset_digest(a) == io.dataset_digest(b)
+    assert io.dataset_digest(a) != io.dataset_digest(c)
+    assert io.dataset_digest(a) != io.dataset_digest(d)
     # ignoring the config compares the data alone: same data, another config; but never another value
     assert io.dataset_digest(a, ignore_attrs=("config",)) == io.dataset_digest(d, ignore_attrs=("config",))
     assert io.dataset_digest(a, ignore_attrs=("config",)) != io.dataset_digest(c, ignore_attrs=("config",))
@@ -165,7 +165,7 @@ def test_benchmark_table_collects_nested_tsvs(tmp_path):
     (tmp_path / "evolve" / "run1.tsv").write_text(header + "12.5\t0:00:12\t200\t1\t1\t1\t0\t0\t90\t11.0\n")
     (tmp_path / "posteval.tsv").write_text(header + "3.0\t0:00:03\t150\t1\t1\t1\t0\t0\t90\t2.5\n")
     (tmp_path / "empty.tsv").write_text("")
-    t = book.benchmark_table(tmp_path)
+    t = reproducibility.benchmark_table(tmp_path)
     assert list(t.job) == ["evolve/run1", "posteval"] and list(t.stage) == ["evolve", "posteval"]
     assert t.s.sum() == pytest.approx(15.5)
 
@@ -173,7 +173,7 @@ def test_benchmark_table_collects_nested_tsvs(tmp_path):
 def test_find_errors_flags_tracebacks(tmp_path):
     (tmp_path / "ok.html").write_text("<p>fine</p>")
     (tmp_path / "bad.html").write_text("<pre>Traceback (most recent call last):\n  File ...</pre>")
-    problems = book.find_errors(tmp_path)
+    problems = book_run.find_errors(tmp_path)
     assert len(problems) == 1 and "bad.html" in problems[0]
 
 
@@ -247,7 +247,7 @@ def test_execute_runs_cells_in_the_project_root_and_keeps_stderr_out(tmp_path):
     out = tmp_path / "out" / "nb.ipynb"
     log = tmp_path / "log.txt"
     with open(log, "w") as fh:
-        book.execute(src, out, "test", root=tmp_path, timeout=120, log=fh)
+        book_run.execute(src, out, "test", root=tmp_path, timeout=120, log=fh)
     cells = json.loads(out.read_text())["cells"]
     outputs = [o for c in cells if c["cell_type"] == "code" for o in c["outputs"]]
     assert [o.get("name") for o in outputs] == ["stdout"]
@@ -289,7 +289,7 @@ def test_added_notebook_joins_the_dag(tmp_path):
 
 
 def _pages(root: Path):
-    return book.chapters(root / "book")
+    return book_dag.chapters(root / "book")
 
 
 def _html(root: Path) -> Path:
@@ -351,7 +351,7 @@ def test_figures_in_the_workflow_draw_their_scale_and_the_book_s_do_not():
 @pytest.mark.slow
 def test_no_page_holds_an_error_or_a_traceback(e2e_root):
     html = _html(e2e_root)
-    assert book.find_errors(html) == []
+    assert book_run.find_errors(html) == []
     for page in html.rglob("*.html"):
         text = page.read_text()
         assert 'class="output stderr' not in text and 'class="output traceback' not in text, page
@@ -395,14 +395,14 @@ def test_changed_dataset_reexecutes_only_its_chapters(e2e_root, tmp_path):
     proc = snakemake(root, "-n", "--config", "scale=test", timeout=300)
     rerun = set(re.findall(r"output: book/_executed/test/([\w\-]+)\.ipynb", proc.stdout + proc.stderr))
     readers = {n for n, nb in _pages(root).items()
-               if nb and "engine_speed.json" in book.notebook_datasets(root / "book" / f"{n}.md")}
+               if nb and "engine_speed.json" in book_dag.notebook_datasets(root / "book" / f"{n}.md")}
     assert readers == {"performance"} and rerun == readers
 
 
 @pytest.mark.slow
 def test_posteval_sample_reruns_bitwise(e2e_root):
     """The performance chapter's claim, checked directly: a sample re-run in its own batch is bitwise equal."""
-    check = book.rerun_posteval_sample(e2e_root / "data/test/posteval.nc", e2e_root / "data/test/selection.nc",
+    check = reproducibility.rerun_posteval_sample(e2e_root / "data/test/posteval.nc", e2e_root / "data/test/selection.nc",
                                        n_trials=24)
     assert check["n"] == 24 and check["identical"] == 24, check
     text = (_html(e2e_root) / "performance.html").read_text()

@@ -32,7 +32,7 @@ from pathlib import Path
 
 import pytest
 
-from sbotlab import book
+from sbotlab import book_dag, book_run
 from sbotlab.plots.common import MIN_FONT_KEY
 
 REPO = Path(__file__).resolve().parents[1]
@@ -172,7 +172,7 @@ def rendered(chromium, built_html, tmp_path_factory):
 
 @pytest.mark.slow
 def test_every_page_of_the_toc_was_opened(rendered, built_html):
-    toc = book.toc_files(REPO / "book" / "_toc.yml")
+    toc = book_dag.toc_files(REPO / "book" / "_toc.yml")
     missing = [n for n in toc if n not in rendered]
     assert not missing, f"pages not opened: {missing}"
 
@@ -250,7 +250,7 @@ def test_mathjax_typeset_every_math_span(rendered):
 @pytest.mark.slow
 def test_no_page_shows_an_error_output(rendered):
     problems = [f"{name}: {marker}" for name, (_p, dom, _l) in rendered.items()
-                for marker in book.ERROR_MARKERS + ('class="output stderr',) if marker in dom]
+                for marker in book_run.ERROR_MARKERS + ('class="output stderr',) if marker in dom]
     assert not problems, "\n".join(problems)
 
 

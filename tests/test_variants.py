@@ -220,7 +220,7 @@ def test_paired_tie():
 
 @pytest.mark.slow
 def test_variants_run_at_the_test_scale_and_the_chapter_renders_them(e2e_root):
-    from sbotlab import book
+    from sbotlab import io
 
     data = e2e_root / "data" / "test"
     cfg = yaml.safe_load((e2e_root / "config" / "scales" / "test.yaml").read_text())
@@ -237,7 +237,7 @@ def test_variants_run_at_the_test_scale_and_the_chapter_renders_them(e2e_root):
 
     assert contracts.load_evolution(data / "variants" / "quantised" / "evolution.nc").sizes["run"] == 1
     # Its world is really another world: same seeds, different evolution.
-    d = book.digests([data / "evolution.nc", data / "variants" / "motor_relative" / "evolution.nc"])
+    d = io.digests([data / "evolution.nc", data / "variants" / "motor_relative" / "evolution.nc"])
     assert len(set(d.values())) == 2
     summary = contracts.load_variants_summary(data / "variants_summary.nc")
     assert list(summary.variant.values) == ["baseline", *names]

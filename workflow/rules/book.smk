@@ -9,10 +9,10 @@
 # `book` then builds the HTML with execution off and warnings as errors, from
 # book/ and the executed notebooks in book/_executed/<scale>/ (the defaults of
 # `python -m sbotlab.book build`).
-from sbotlab import book as _book  # imports no JAX, so DAG parsing stays fast
+from sbotlab import book_dag  # imports no JAX, so DAG parsing stays fast
 
 BOOK_SRC = "book"
-BOOK_PAGES = _book.chapters(BOOK_SRC)  # {page: is_notebook}, in _toc.yml order
+BOOK_PAGES = book_dag.chapters(BOOK_SRC)  # {page: is_notebook}, in _toc.yml order
 BOOK_EXECUTED = f"{BOOK_SRC}/_executed/{SCALE}"
 BOOK_HTML = f"{BOOK_SRC}/_build/{SCALE}/html"
 
@@ -41,7 +41,7 @@ rule book_engine_speed:
 rule book_notebook:
     input:
         notebook=f"{BOOK_SRC}/{{chapter}}.md",
-        data=lambda wc: _book.notebook_inputs(f"{BOOK_SRC}/{wc.chapter}.md", DATA, FIGURES),
+        data=lambda wc: book_dag.notebook_inputs(f"{BOOK_SRC}/{wc.chapter}.md", DATA, FIGURES),
     output:
         f"{BOOK_EXECUTED}/{{chapter}}.ipynb",
     log:

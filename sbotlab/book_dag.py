@@ -1,0 +1,110 @@
+"""The book's sources as the workflow's DAG sees them: its pages, which are notebooks, and what each reads.
+
+Chapters are MyST-markdown notebooks in ``book/`` (jupytext front matter).
+A notebook's front matter may list the datasets it reads, relative to
+``data/<scale>/``, and the figure files, relative to ``figures/<scale>/``::
+
+    sbotlab:
+      datasets: [evolution.nc, posteval.nc]
+
+``workflow/rules/book.smk`` turns that list into the inputs of the
+notebook's job, so a changed dataset re-executes exactly the chapters that
+read it.  This module imports no JAX, so parsing the DAG stays fast.
+"""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import yaml
+
+BOOK_DIR = "book"
+
+
+def front_matter(path) -> dict:
+    """The YAML front matter of a markdown file ({} when it has none)."""
+    text = Path(path).read_text(encoding="utf-8")
+    if not text.startswith("---"):
+        return {}
+    end = re.search(r"^---\s*$", text[3:], flags=re.MULTILINE)
+    if end is None:
+        return {}
+    meta = yaml.safe_load(text[3 : 3 + end.start()]) or {}
+    return meta if isinstance(meta, dict) else {}
+
+
+def is_notebook(path) -> bool:
+    """True for a MyST-markdown notebook (jupytext front matter with a kernelspec)."""
+    meta = front_matter(path)
+    fmt = (meta.get("jupytext") or {}).get("text_representation", {}).get("format_name")
+    return fmt == "myst" and bool(meta.get("kernelspec"))
+
+
+def _declared(path, key: str) -> list[str]:
+    meta = front_matter(path).get("sbotlab") or {}
+    names = meta.get(key) or []
+    if isinstance(names, str):
+        names = [names]
+    bad = [n for n in names if not isinstance(n, str) or n.startswith("/") or ".." in Path(n).parts]
+    if bad:
+        raise ValueError(f"{path}: sbotlab.{key} must be relative paths without '..', got {bad}")
+    return list(names)
+
+
+def notebook_datasets(path) -> list[str]:
+    """The datasets (relative to ``data/<scale>/``) a notebook declares in its front matter."""
+    return _declared(path, "datasets")
+
+
+def notebook_figures(path) -> list[str]:
+    """The figure files (relative to ``figures/<scale>/``) a notebook declares in its front matter."""
+    return _declared(path, "figures")
+
+
+def notebook_inputs(source, data_dir, figures_dir) -> list[str]:
+    """The files a notebook's job needs: its declared datasets and figures, as workflow paths."""
+    return [f"{data_dir}/{name}" for name in notebook_datasets(source)] + [
+        f"{figures_dir}/{name}" for name in notebook_figures(source)
+    ]
+
+
+def toc_files(toc_path) -> list[str]:
+    """Every file named in a Jupyter Book ``_toc.yml``, in reading order, without extensions."""
+    toc = yaml.safe_load(Path(toc_path).read_text(encoding="utf-8")) or {}
+    out: list[str] = []
+
+    def strip(name):
+        name = str(name)
+        return name[: -len(Path(name).suffix)] if Path(name).suffix in (".md", ".ipynb") else name
+
+    def walk(node):
+        if isinstance(node, dict):
+            for key in ("root", "file"):
+                if key in node:
+                    out.append(strip(node[key]))
+            for key in ("parts", "chapters", "sections"):
+                for child in node.get(key) or ():
+                    walk(child)
+        elif isinstance(node, list):
+            for child in node:
+                walk(child)
+
+    walk(toc)
+    seen, unique = set(), []
+    for name in out:
+        if name not in seen:
+            seen.add(name)
+            unique.append(name)
+    return unique
+
+
+def chapters(book_dir=BOOK_DIR) -> dict[str, bool]:
+    """{name: is_notebook} for every page of the table of contents."""
+    book_dir = Path(book_dir)
+    pages = {}
+    for name in toc_files(book_dir / "_toc.yml"):
+        src = book_dir / f"{name}.md"
+        if not src.exists():
+            raise FileNotFoundError(f"{book_dir / '_toc.yml'} lists {name!r} but {src} does not exist")
+        pages[name] = is_notebook(src)
+    return pages

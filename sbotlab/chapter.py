@@ -1,0 +1,338 @@
+"""Helpers the book's chapters share: where the build's data lives, tables, figures and notes.
+
+Every chapter opens with ``ctx = chapter.context()`` and displays what it
+computes through ``chapter.table``, ``chapter.show_figure``, ``chapter.note``
+and their kin.  The kernel learns its scale and project root from
+``SBOTLAB_SCALE`` and ``SBOTLAB_ROOT``, which ``sbotlab.book_run.execute`` sets.
+"""
+from __future__ import annotations
+
+import html
+import json
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+SCALE_ENV = "SBOTLAB_SCALE"
+ROOT_ENV = "SBOTLAB_ROOT"
+
+
+def find_root(start=None) -> Path:
+    """The project root: $SBOTLAB_ROOT, else the first folder upwards holding a Snakefile."""
+    if os.environ.get(ROOT_ENV):
+        return Path(os.environ[ROOT_ENV])
+    here = Path(start or Path.cwd()).resolve()
+    for folder in (here, *here.parents):
+        if (folder / "Snakefile").exists():
+            return folder
+    return here
+
+
+def current_scale(root=None) -> str:
+    """$SBOTLAB_SCALE (set by the workflow), else the ``scale`` of config/config.yaml."""
+    if os.environ.get(SCALE_ENV):
+        return os.environ[SCALE_ENV]
+    cfg = Path(root or find_root()) / "config" / "config.yaml"
+    if cfg.exists():
+        return (yaml.safe_load(cfg.read_text()) or {}).get("scale", "quick")
+    return "quick"
+
+
+@dataclass
+class Context:
+    """Where this build's datasets, figures and benchmarks live."""
+
+    root: Path
+    scale: str
+    config: dict = field(default_factory=dict)
+
+    @property
+    def data(self) -> Path:
+        return self.root / "data" / self.scale
+
+    @property
+    def figures(self) -> Path:
+        return self.root / "figures" / self.scale
+
+    @property
+    def benchmarks(self) -> Path:
+        return self.root / "benchmarks" / self.scale
+
+    def open(self, name, required=()):
+        """Open ``data/<scale>/<name>`` and check it against its contract (:func:`sbotlab.contracts.load`)."""
+        from . import contracts
+
+        return contracts.load(self.data / name, required=required)
+
+    def caption(self, ds=None) -> str:
+        """The scale line for a figure caption, from the dataset's own config when given."""
+        from .io import dataset_config
+
+        cfg = (dataset_config(ds) if ds is not None else {}) or self.config
+        from .plots.common import scale_words
+
+        return scale_words({"scale": self.scale, **cfg}) if cfg else f"scale '{self.scale}'"
+
+
+def context(root=None, scale=None) -> Context:
+    """The context of the build a notebook runs in (its scale's resolved config from data/<scale>/config.json).
+
+    In the book each figure's caption names the scale, so figures drawn from
+    here on leave out the scale line they draw in ``figures/<scale>/``.
+    """
+    from .plots.common import scale_in_figures
+
+    scale_in_figures(False)
+    root = Path(root) if root else find_root()
+    scale = scale or current_scale(root)
+    cfg_path = root / "data" / scale / "config.json"
+    cfg = json.loads(cfg_path.read_text()) if cfg_path.exists() else {}
+    return Context(root=root, scale=scale, config=cfg)
+
+
+def format_number(value, digits: int = 3) -> str:
+    """A number as a reader wants it: thousands separators, no exponents for ordinary sizes."""
+    import numpy as np
+
+    if value is None:
+        return "–"
+    if isinstance(value, (bool, np.bool_)):
+        return "yes" if value else "no"
+    if isinstance(value, (int, np.integer)):
+        return f"{int(value):,}"
+    if isinstance(value, (float, np.floating)):
+        v = float(value)
+        if v != v:
+            return "n/a"
+        if v == 0:
+            return "0"
+        if abs(v) >= 10 ** (digits - 1):
+            return f"{v:,.0f}"
+        if abs(v) >= 1e-3:
+            return f"{v:.{digits}g}"
+        return f"{v:.1e}"
+    return str(value)
+
+
+def format_hours(hours) -> str:
+    """A duration given in hours, in the unit that keeps it readable (never "0.0")."""
+    if hours is None or hours != hours:
+        return "–"
+    seconds = float(hours) * 3600
+    if seconds < 60:
+        return f"{seconds:.2g} s"
+    if seconds < 3600:
+        return f"{seconds / 60:.2g} min"
+    return f"{format_number(float(hours))} h"
+
+
+def _is_number(value) -> bool:
+    import numpy as np
+
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+
+
+class Table:
+    """A table computed by a cell, rendered with the theme's table styling (class ``table``).
+
+    Columns whose values are all numbers are formatted by :func:`format_number`
+    (or by ``formats[column]``, a format string or a function) and right-aligned
+    together with their header.
+    """
+
+    def __init__(self, df, formats=None, index: bool = False):
+        self.df = df.reset_index() if index else df
+        self.formats = dict(formats or {})
+
+    def _cells(self):
+        cols = list(self.df.columns)
+        numeric = {c: len(self.df) > 0 and all(_is_number(v) or v is None for v in self.df[c].tolist())
+                   for c in cols}
+        rows = []
+        for rec in self.df.itertuples(index=False):
+            row = []
+            for c, v in zip(cols, rec):
+                f = self.formats.get(c)
+                if f is None:
+                    text = format_number(v)
+                elif callable(f):
+                    text = f(v)
+                else:
+                    text = "n/a" if _is_number(v) and v != v else format(v, f)
+                row.append(text)
+            rows.append(row)
+        return cols, numeric, rows
+
+    def _repr_html_(self) -> str:
+        cols, numeric, rows = self._cells()
+        cls = lambda c: ' class="text-right"' if numeric[c] else ""
+        head = "".join(f"<th{cls(c)}>{html.escape(str(c))}</th>" for c in cols)
+        body = "".join(
+            "<tr>" + "".join(f"<td{cls(c)}>{html.escape(t)}</td>" for c, t in zip(cols, row)) + "</tr>"
+            for row in rows
+        )
+        return f'<table class="table sbotlab-table"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'
+
+    def to_markdown(self) -> str:
+        cols, numeric, rows = self._cells()
+        esc = lambda s: str(s).replace("|", "\\|").replace("\n", " ")
+        lines = ["| " + " | ".join(esc(c) for c in cols) + " |",
+                 "|" + "|".join("---:" if numeric[c] else "---" for c in cols) + "|"]
+        lines += ["| " + " | ".join(esc(t) for t in row) + " |" for row in rows]
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.to_markdown()
+
+
+def table(df, formats=None, index: bool = False) -> Table:
+    """Display ``df`` (a pandas DataFrame) as a styled table; see :class:`Table`."""
+    return Table(df, formats=formats, index=index)
+
+
+class ScorecardTable:
+    """The scorecard's rows (:class:`sbotlab.compare.Row`) as one HTML table with links to the chapters."""
+
+    HEADER = ("claim (the chapter that shows it)", "paper", "this build, 95 % interval", "measured at", "verdict")
+
+    def __init__(self, rows):
+        self.rows = list(rows)
+
+    def _repr_html_(self) -> str:
+        from .compare import NOT_REPRODUCED
+
+        esc = html.escape
+        head = "".join(f"<th>{esc(h)}</th>" for h in self.HEADER)
+        body = []
+        for r in self.rows:
+            kind = r.verdict.status.split(" at ")[0].replace(" ", "-")
+            verdict = f'<span class="sbotlab-verdict {kind}">{esc(r.verdict.status)}</span>'
+            if r.verdict.reason:
+                verdict += f"<br><small>{esc(r.verdict.reason)}</small>"
+            if r.verdict.status == NOT_REPRODUCED:
+                verdict += "<br><small>reason: unknown"
+                if r.why:
+                    verdict += f' (untested hypotheses: <a href="{esc(r.why)}">where this build differs</a>)'
+                verdict += "</small>"
+            claim = (f'{esc(r.claim)}<br><small><a href="{esc(r.chapter)}.html">'
+                     f'{esc(CHAPTER_TITLES.get(r.chapter, r.chapter))}</a></small>')
+            cells = (claim, esc(r.paper), esc(r.build), esc(r.scale), verdict)
+            body.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
+        return (f'<table class="table sbotlab-table sbotlab-scorecard"><thead><tr>{head}</tr></thead>'
+                f'<tbody>{"".join(body)}</tbody></table>')
+
+    def to_markdown(self) -> str:
+        lines = ["| " + " | ".join(self.HEADER) + " |", "|" + "---|" * len(self.HEADER)]
+        for r in self.rows:
+            lines.append("| " + " | ".join(str(c).replace("|", "\\|") for c in
+                                           (f"{r.claim} ({r.chapter})", r.paper, r.build, r.scale, r.verdict))
+                         + " |")
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.to_markdown()
+
+
+# Page titles of the chapters the scorecard links to.
+CHAPTER_TITLES = {
+    "evolution": "Evolution",
+    "selection": "Selection",
+    "posteval": "Post-evaluation",
+    "noise": "Noise and symmetry",
+    "dynamics": "Neural dynamics",
+    "robot_tests": "Robot-test protocol (Table 1)",
+}
+
+
+def scorecard_table(rows) -> None:
+    """Display the scorecard (rows from :func:`sbotlab.compare.scorecard`)."""
+    from IPython.display import display
+
+    display(ScorecardTable(rows))
+
+
+def show_figure(fig, caption: str, scale_line: str = "") -> None:
+    """Display ``fig`` as a PNG with a caption that names the scale; closes the figure."""
+    import io as _io
+
+    import matplotlib.pyplot as plt
+    from IPython.display import Image, Markdown, display
+
+    from .plots.common import fit_to_page, png_metadata
+
+    fit_to_page(fig)
+    buf = _io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight", metadata=png_metadata(fig))
+    plt.close(fig)
+    display(Image(data=buf.getvalue(), format="png"))
+    text = f"**Figure.** {caption.strip()}"
+    if scale_line:
+        text += f" *({scale_line})*"
+    display(Markdown(text))
+
+
+def show_saved(plot_fn, *args, caption: str, scale_line: str = "", **kwargs) -> None:
+    """Call a plotting function that saves its figure (``plot_fn(*args, path_png)``) and display the PNG.
+
+    For the workflow's figure functions that write ``figures/<scale>/`` files
+    themselves: the book calls the same function on a temporary path.
+    """
+    from IPython.display import Image, Markdown, display
+
+    with tempfile.TemporaryDirectory() as tmp:
+        png = Path(tmp) / "figure.png"
+        plot_fn(*args, png, **kwargs)
+        data = png.read_bytes()
+    display(Image(data=data, format="png"))
+    text = f"**Figure.** {caption.strip()}"
+    if scale_line:
+        text += f" *({scale_line})*"
+    display(Markdown(text))
+
+
+def show_gif(path, caption: str, scale_line: str = "") -> None:
+    """Display an animated GIF file with a caption."""
+    from IPython.display import Image, Markdown, display
+
+    display(Image(data=Path(path).read_bytes(), format="gif"))
+    text = f"**Animation.** {caption.strip()}"
+    if scale_line:
+        text += f" *({scale_line})*"
+    display(Markdown(text))
+
+
+def note(text: str) -> None:
+    """Display a markdown paragraph computed by a cell."""
+    from IPython.display import Markdown, display
+
+    display(Markdown(text))
+
+
+def scale_header(ctx: Context, ds=None) -> None:
+    """The line every chapter opens with: which scale this build ran at."""
+    note(f"**This build:** {ctx.caption(ds) or 'scale ' + repr(ctx.scale)}.")
+
+
+def controller(ctx: Context) -> dict:
+    """The chosen controller of this build (from ``selection.nc``): run, generation, fallback, mean fitness."""
+    sel = ctx.open("selection.nc", required=("chosen_run", "chosen_generation", "fallback_used"))
+    return {
+        "run": int(sel.chosen_run),
+        "generation": int(sel.chosen_generation),
+        "fallback": bool(sel.fallback_used),
+        "mean_fitness": float(sel.chosen_mean_fitness) if "chosen_mean_fitness" in sel else float("nan"),
+    }
+
+
+def controller_note(ctx: Context) -> dict:
+    """Display which controller a chapter studies; returns :func:`controller`'s dict."""
+    c = controller(ctx)
+    text = f"**Controller:** run {c['run']}, generation {c['generation']:,}"
+    if c["fallback"]:
+        text += (" — chosen by the fallback rule, because no run of this build reached F = 100 (the paper's "
+                 "controller came from a run that did)")
+    note(text + ".")
+    return c
