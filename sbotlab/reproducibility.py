@@ -18,12 +18,13 @@ def rerun_posteval_sample(posteval_path, selection_path, n_trials: int = 48) -> 
     """
     import numpy as np
 
-    from . import contracts, evaluate, orientations
+    from . import contracts, evaluate
+    from .analyses.trials import theta_trials
 
     pe = contracts.load_posteval(posteval_path)
     sel = contracts.load_selection(selection_path)
     a = pe.attrs
-    trials = evaluate.make_trials(int(a["seed"]), orientations.duplets(int(a["theta_n"])), int(a["trials_per_duplet"]))
+    trials, _ = theta_trials(int(a["theta_n"]), int(a["trials_per_duplet"]), int(a["seed"]))
     idx = np.unique(np.linspace(0, len(trials) - 1, min(int(n_trials), len(trials))).astype(int))
     sub = trials.subset(idx)
     genotype = contracts.chosen_genotype(sel, f"dataset {selection_path}")
