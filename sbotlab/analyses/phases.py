@@ -5,8 +5,9 @@ states, inputs, outputs) of the chosen controller at the normal noise level
 over ``phases.trials`` trials: the first half from the 28 asymmetric Theta_8
 duplets, the second half from the 8 symmetric ones (round-robin over the
 duplets).  ``sbotlab phases`` reads them and detects the paper's phases from
-behaviour alone (``sbotlab.analyses.behaviour``), then measures durations, the heading
-oscillation, the activations by role and phase, and symmetry breaking.
+behaviour alone, then measures durations, the heading oscillation, the
+activations by role and phase, and symmetry breaking: ``analyse`` assembles
+``phases.nc`` from one function per quantity.
 
 The behavioural signals and the phase rule are those of
 ``sbotlab.analyses.behaviour``; ``phase_label`` holds its step labels (0
@@ -34,6 +35,7 @@ from ..io import write_dataset
 from .behaviour import PHASES, PhaseRule, detect_trial, trace_signals
 from .statistics import NFFT, cv_accuracy, dominant_frequency
 from .trials import condition_trials, load_chosen_genotype
+
 ROLES = ("gripper", "grippee")
 TRACE_CONDITIONS = ("asymmetric", "symmetric")
 GROUPS = ("asymmetric", "symmetric", "all")
