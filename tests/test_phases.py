@@ -253,6 +253,28 @@ def test_analyse_schema(analysed):
     assert ds.attrs["rule_amplitude"] == RULE.amplitude
 
 
+def test_per_quantity_functions_give_the_dataset_s_variables(analysed):
+    tr = phases.read_traces(synthetic_traces(SPECS))
+    ph = phases.detect_phases(tr)
+    parts = {**phases.phase_records(ph), "duration": phases.phase_durations(tr, ph), **phases.ra_oscillation(tr, ph),
+             **phases.symmetry_breaking(tr, ph), **phases.role_predictability(tr), **phases.ra_skips(tr, ph)}
+    for name, da in parts.items():
+        assert da.dims == analysed[name].dims, name
+        np.testing.assert_array_equal(da.values, analysed[name].values, err_msg=name)
+    np.testing.assert_array_equal(parts["ra_spectrum"]["frequency"].values, analysed.frequency.values)
+
+
+def test_trace_signals_are_the_single_trial_signals():
+    traces = synthetic_traces(SPECS[:2])
+    omega, bearing, distance = behaviour.trace_signals(traces.heading.values, traces.pos.values, DT)
+    for n in range(2):
+        trace = (traces.pos.values[n].astype(np.float64), traces.heading.values[n].astype(np.float64))
+        one = signals(trace)
+        np.testing.assert_array_equal(omega[n].T, one[0])
+        np.testing.assert_array_equal(bearing[n].T, one[1])
+        np.testing.assert_array_equal(distance[n], one[2])
+
+
 def test_analyse_with_no_success_reports_zero_counts_not_numbers():
     ds = phases.analyse(synthetic_traces([{"success": False}, {"success": False, "condition": "symmetric"}]))
     assert int(ds.n_success.sel(group="all")) == 0
