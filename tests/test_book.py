@@ -402,8 +402,8 @@ def test_changed_dataset_reexecutes_only_its_chapters(e2e_root, tmp_path):
 @pytest.mark.slow
 def test_posteval_sample_reruns_bitwise(e2e_root):
     """The performance chapter's claim, checked directly: a sample re-run in its own batch is bitwise equal."""
-    check = reproducibility.rerun_posteval_sample(e2e_root / "data/test/posteval.nc", e2e_root / "data/test/selection.nc",
-                                       n_trials=24)
+    check = reproducibility.rerun_posteval_sample(e2e_root / "data/test/posteval.nc",
+                                                  e2e_root / "data/test/selection.nc", n_trials=24)
     assert check["n"] == 24 and check["identical"] == 24, check
     text = (_html(e2e_root) / "performance.html").read_text()
     assert re.search(r"Re-run now:</strong> (\d+) of \1 post-evaluation trials reproduced bitwise", text)
