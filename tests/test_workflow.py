@@ -1,4 +1,6 @@
 """The Snakemake workflow: config validation, the evolution stage end to end, determinism, resume."""
+import re
+import shutil
 import signal
 import subprocess
 import time
@@ -54,6 +56,31 @@ def test_invalid_config_stops_before_any_job(clone, tmp_path, override, names):
 def test_lint_is_clean(clone):
     proc = snakemake(clone, "--lint", check=False, timeout=120)
     assert "Lints for" not in proc.stdout + proc.stderr, (proc.stdout + proc.stderr)[-4000:]
+
+
+def _planned_commands(root, *args) -> list[str]:
+    """The shell command of every job of a forced dry run at the test scale (snakemake -n -p)."""
+    out = snakemake(root, "-n", "-p", "--forceall", "--cores", "1", *args, "--config", "scale=test", timeout=300).stdout
+    return [line.strip().removeprefix("Shell command:").strip() for line in out.splitlines() if " -m sbotlab" in line]
+
+
+def test_jobs_run_the_interpreter_of_their_environment(clone):
+    # "python" from PATH, never the absolute path of the interpreter running snakemake: under
+    # --sdm conda a job's PATH starts with its conda environment, whose python must run the job.
+    commands = _planned_commands(clone)
+    assert len(commands) > 20, commands
+    for command in commands:
+        assert re.match(r"python -m sbotlab[. ]", command), command
+
+
+@pytest.mark.skipif(shutil.which("conda") is None and shutil.which("mamba") is None,
+                    reason="no conda: --sdm conda needs conda or mamba (not installable from PyPI or Debian)")
+def test_every_job_has_its_conda_environment(clone):
+    out = snakemake(clone, "-n", "-p", "--forceall", "--cores", "1", "--sdm", "conda", "--config", "scale=test",
+                    timeout=600).stdout
+    jobs = [block for block in out.split("\nrule ")[1:] if " -m sbotlab" in block]
+    assert jobs and all("conda-env:" in block for block in jobs), out[-3000:]
+    assert all(re.match(r"python -m sbotlab[. ]", c) for c in _planned_commands(clone, "--sdm", "conda"))
 
 
 def test_scales_write_to_their_own_folders(clone):

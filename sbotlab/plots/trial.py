@@ -9,7 +9,7 @@ in the simulator; trajectories are drawn up to the shown step and penalised
 collisions are marked with a cross.
 
 * ``plot_snapshots(snap, example="success", config=None) -> Figure``
-* ``write_gif(snap, path, example="success", ...) -> Path`` (PillowWriter, atomic)
+* ``write_gif(snap, path, example="success", ...) -> Path`` (a looping GIF, atomic)
 
 When the requested kind of trial was not found among the recorded ones, the
 figure says so instead of showing something else under that name.
@@ -24,7 +24,6 @@ from pathlib import Path
 
 import numpy as np
 import matplotlib.pyplot as plt
-from matplotlib import animation
 from matplotlib.patches import Circle, Polygon
 
 from .. import contracts, io
@@ -189,7 +188,7 @@ def plot_snapshots(snap, example="success", config=None):
 
 
 def write_gif(snap, path, example="success", step_stride=4, fps=8, dpi=72, title=None, missing=None):
-    """Animate the trial of kind ``example`` to ``path`` (GIF via PillowWriter), written atomically.
+    """Animate the trial of kind ``example`` to ``path`` (a looping GIF), written atomically.
 
     ``title`` replaces the first line of the frame's title.  Without such a
     trial the GIF is a single frame saying so (``missing``, if given, says why).
@@ -218,19 +217,44 @@ def write_gif(snap, path, example="success", step_stride=4, fps=8, dpi=72, title
             draw_state(ax, tr, step, limits, head + ("\n" + _outcome(tr) if step >= T else ""))
             return ()
 
-    anim = animation.FuncAnimation(fig, update, frames=frames, blit=False)
+    try:
+        save_gif_frames(fig, update, frames, path, fps=fps, dpi=dpi)
+    finally:
+        plt.close(fig)
+    return path
+
+
+def save_gif_frames(fig, update, frames, path, fps=8, dpi=72):
+    """Draw ``update(frame)`` for each of ``frames`` and write them to ``path`` as a looping GIF, atomically.
+
+    Each run of equal frames is drawn once and its image repeated: matplotlib's
+    FuncAnimation with PillowWriter draws every frame twice and repeats too,
+    which made the animations the slowest figure jobs.
+    """
+    from PIL import Image
+
+    path = Path(path)
+    fig.set_dpi(dpi)
+    images, last = [], object()
+    for frame in frames:
+        if frame != last:
+            update(frame)
+            fig.canvas.draw()
+            width, height = fig.canvas.get_width_height(physical=True)
+            image = Image.frombuffer("RGBA", (width, height), bytes(fig.canvas.buffer_rgba()), "raw", "RGBA", 0, 1)
+            last = frame
+        images.append(image)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".tmp.gif", dir=path.parent)
     os.close(fd)
     tmp = Path(tmp)
     try:
-        anim.save(tmp, writer=animation.PillowWriter(fps=fps), dpi=dpi)
+        # As matplotlib's PillowWriter saves: one duration per frame, looping forever.
+        images[0].save(tmp, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0)
         io.commit_atomic(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
-    finally:
-        plt.close(fig)
     return path
 
 
