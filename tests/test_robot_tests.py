@@ -117,6 +117,14 @@ def _dataset():
                                        condition_table1=["G25", "G30"])
 
 
+def test_trials_are_keyed_by_their_start_not_by_the_condition_list():
+    a, b = rt.start_trials(7, 30.0, 2), rt.start_trials(7, 30.0, 2)
+    assert (a.key == b.key).all() and (a.distance == 30.0).all()
+    other = rt.start_trials(7, 25.0, 2)
+    assert not (other.key == a.key).all(axis=-1).any(), "another start distance draws other trials"
+    assert not (rt.start_trials(8, 30.0, 2).key == a.key).all(axis=-1).any(), "another seed draws other trials"
+
+
 def test_table_counts_attempts_and_their_inaccuracies():
     rows = rt.table(_dataset())
     a, b = rows
@@ -197,6 +205,11 @@ def test_stage_writes_the_dataset_and_the_chapter_shows_it(e2e_root):
         assert_figure(e2e_root / "figures/test" / f)
     for f in ("robot_tests_recovery_I1.gif", "robot_tests_recovery_I2.gif"):
         assert (e2e_root / "figures/test" / f).read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+    # conditions that start alike run the same trials: the sweep's nominal end is sim-G30, and
+    # its strength 1 is the red profile of sim-R30, trial for trial
+    for strength, condition in ((0.0, "sim-G30"), (1.0, "sim-R30")):
+        for name in ("outcome", "attempts", "attempt_kind"):
+            assert (ds[f"sweep_{name}"].sel(strength=strength).values == ds[name].sel(condition=condition).values).all(), name
     # the chapter's simulated Table 1 holds the dataset's counts
     page = (e2e_root / "book/_build/test/html/robot_tests.html").read_text()
     text = re.sub(r"<[^>]+>", " ", page).replace("\u2019", "'")  # Sphinx's typographic apostrophes

@@ -106,11 +106,18 @@ def rule_from_config(cfg: dict) -> protocol.ProtocolRule:
         time_cap=int(cfg["time_cap"]), lost_steps=int(cfg["lost_steps"]), max_attempts=int(cfg["max_attempts"])))
 
 
-def condition_trials(seed: int, index: int, distance: float, trials_per_duplet: int) -> evaluate.Trials:
-    """Theta_8 x ``trials_per_duplet`` trials at ``distance`` cm, keyed by (seed, index, duplet, repeat)."""
+def start_trials(seed: int, distance: float, trials_per_duplet: int) -> evaluate.Trials:
+    """Theta_8 x ``trials_per_duplet`` trials at ``distance`` cm, keyed by (seed, distance in um, duplet, repeat).
+
+    Every condition (and the sweep) that starts at the same distance runs the
+    same trials, initial noise and noise streams included: conditions differ
+    only by their perception profile and collision response, so comparisons
+    between them are paired, and adding, removing or reordering a condition
+    changes no other condition's trials.
+    """
     d = float(distance)
     return evaluate.make_trials(seed, orientations.duplets(paper.ROBOT_TEST_THETA_N), int(trials_per_duplet),
-                                stream=(int(index),), distance_range=(d, d))
+                                stream=(round(d * 1000),), distance_range=(d, d))
 
 
 # ---------------------------------------------------------------- per-trial measures
@@ -199,9 +206,9 @@ def robot_tests(genotype, cfg: dict, seed: int) -> xr.Dataset:
     n_rep = int(cfg["trials_per_duplet"])
     duplets = orientations.duplets(paper.ROBOT_TEST_THETA_N)
     per_cond, results = [], {}
-    for i, name in enumerate(names):
+    for name in names:
         cond = cfg["conditions"][name]
-        trials = condition_trials(seed, i, cond["distance"], n_rep)
+        trials = start_trials(seed, cond["distance"], n_rep)
         world = profile_world(cfg["profiles"][cond["profile"]] or {})
         cond_rule = rule._replace(reposition_gap=float(cond.get("reposition_gap", 0.0)))
         res = protocol.run(genotype, trials, cond_rule, world)
@@ -211,7 +218,7 @@ def robot_tests(genotype, cfg: dict, seed: int) -> xr.Dataset:
 
     sweep = cfg["sweep"]
     strengths = np.asarray(sweep["strengths"], float)
-    sweep_trials = condition_trials(seed, len(names), SWEEP_DISTANCE, n_rep)
+    sweep_trials = start_trials(seed, SWEEP_DISTANCE, n_rep)
     sweep_data = []
     for s in strengths:
         res = protocol.run(genotype, sweep_trials, rule, profile_world(cfg["profiles"][sweep["profile"]] or {}, s))
