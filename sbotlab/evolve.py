@@ -427,14 +427,6 @@ def combine_arguments(c):
     return _combine_cli
 
 
-def figures_arguments(f):
-    f.add_argument("evolution", help="evolution.nc")
-    f.add_argument("--curves", required=True, help="PNG path (a PDF is written beside it)")
-    f.add_argument("--table", required=True, help="PNG path for the run table figure")
-    f.add_argument("--csv", default=None, help="also write the run table as CSV")
-    return _figures_cli
-
-
 def _run_cli(args):
     from .config import check_section
 
@@ -460,17 +452,4 @@ def _run_cli(args):
 def _combine_cli(args):
     out = writable_output(args.out)
     combine(args.runs, out, load_workflow_config(args.workflow_config))  # runs that do not fit: DatasetError
-    return 0
-
-
-def _figures_cli(args):
-    from .plots import evolution as plots
-    from .plots.common import save_figure
-
-    ds = contracts.load_evolution(args.evolution)
-    cfg = io.dataset_config(ds)
-    save_figure(plots.plot_evolution_curves(ds, cfg), args.curves)
-    save_figure(plots.plot_run_table(ds, cfg), args.table)
-    if args.csv:
-        io.write_bytes_atomic(plots.run_table(ds).to_csv(index=False).encode(), args.csv)
     return 0

@@ -1,119 +1,186 @@
-"""``sbotlab figure NAME --out PATH DATASET...``: draw a registered figure from datasets.
+"""Every figure the workflow draws, in one table: ``sbotlab figure ID DATASET... --out PATH``.
 
-A registry maps figure names to makers.  Plotting modules add their figures
-when imported, so a new stage needs no edit here beyond its module name in
-``PLOT_MODULES`` (a misspelt name fails on import).  ``sbotlab/plots/posteval.py``
-registers Fig. 4 this way::
+``FIGURES`` maps a figure's ID to its plotting function and the datasets it
+is drawn from.  The ID is the name of the file the workflow writes:
+``figures/<scale>/<ID>.png`` with a PDF beside it, or ``<ID>.gif`` for an
+animation.  The paper's figures keep their paper IDs (``fig3``, ``fig4a``,
+``fig4b``, ``fig5``); the Table 1 comparison and every figure of our own are
+``sbotlab-<name>``.
 
-    from .. import contracts, figures
-    figures.register_figure("fig4", figures.simple(plot_fig4, contracts.POSTEVAL),
-                            help="Fig. 4a/4b box plots from posteval.nc")
+One convention for all of them:
 
-``simple(plot_fn, contract)`` wraps a plotting function ``plot_fn(ds, config=None) -> Figure``
-of one dataset: it opens the dataset with the contract's loader (``DatasetError``
-naming the file if it is missing, corrupt or breaks its contract), draws, and writes
-``PATH`` as PNG plus a PDF beside it, atomically.  A maker with other needs
-(several datasets, an animation) is any callable ``make(inputs, out, config)
--> list of written paths``.  ``config`` is the resolved workflow config given
-by ``--workflow-config``, else the one stored in the first dataset.
+* ``plot_*(dataset, config) -> matplotlib Figure`` (written as PNG + PDF by
+  ``plots.common.save_figure``);
+* ``animate_*(dataset, config) -> plots.common.Animation`` (written as a GIF
+  by ``plots.common.save_animation``).
+
+A figure of several datasets takes them in the order the entry lists them,
+then ``config``: the resolved workflow config (``--workflow-config``), else
+the one stored in the first dataset.  Functions are named ``"module:function"``
+and imported only when a figure is drawn, so reading the table (as the
+Snakefile does) imports no plotting library.  To add a figure: write the
+function, add one row here and one to the README's figure map
+(``tests/test_figures.py`` checks that the two agree); the workflow's rules
+``figure`` and ``animation`` (``workflow/rules/figures.smk``) pick it up.
 
 The book calls the plotting functions themselves, not this command.
 """
 from __future__ import annotations
 
-import importlib
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Callable
 
-from .cli import UsageError, load_workflow_config, writable_output
-
-# Modules whose import registers figures.
-PLOT_MODULES = (
-    "sbotlab.plots.evolution",
-    "sbotlab.plots.posteval",
-    "sbotlab.plots.trial",
-    "sbotlab.plots.noise",
-    "sbotlab.plots.phases",
-)
+from . import contracts
+from .cli import UsageError, load_workflow_config, resolve, writable_output
+from .contracts import Contract
 
 
 @dataclass(frozen=True)
-class FigureEntry:
-    make: Callable  # make(inputs: list[str], out: Path, config: dict) -> list[Path]
-    help: str = ""
-    n_inputs: int | None = 1  # how many dataset paths it takes; None: any number >= 1
+class FigureSpec:
+    plot: str  # "module:function": plot_*(dataset..., config) -> Figure, or animate_*(...) -> Animation
+    datasets: tuple[Contract, ...]
+    help: str
+    paper: str = ""  # the paper's figure or table it reproduces ("" for a figure of our own)
+
+    @property
+    def function_name(self) -> str:
+        return self.plot.partition(":")[2]
+
+    @property
+    def is_animation(self) -> bool:
+        return self.function_name.startswith("animate_")
+
+    @property
+    def suffixes(self) -> tuple[str, ...]:
+        """The files a figure is written as: PNG + PDF, or a GIF for an animation."""
+        return (".gif",) if self.is_animation else (".png", ".pdf")
 
 
-FIGURES: dict[str, FigureEntry] = {}
+def _figure(plot, datasets, help, paper=""):
+    return FigureSpec(plot, tuple(datasets), help, paper)
 
 
-def register_figure(name: str, make: Callable, help: str = "", n_inputs: int | None = 1) -> None:
-    """Add (or replace) the figure ``name``; ``make(inputs, out, config)`` writes it and returns the paths."""
-    if not name or any(c.isspace() for c in name):
-        raise ValueError(f"figure names must be non-empty and without spaces, got {name!r}")
-    FIGURES[name] = FigureEntry(make=make, help=help, n_inputs=n_inputs)
+_P = "sbotlab.plots."
+FIGURES: dict[str, FigureSpec] = {
+    # the paper's figures
+    "fig3": _figure(_P + "trial:plot_snapshots", [contracts.SNAPSHOTS],
+                    "snapshots of a successful trial", "Fig. 3"),
+    "fig4a": _figure(_P + "posteval:plot_success_rate", [contracts.POSTEVAL],
+                     "success rate per duplet, asymmetric and symmetric starts", "Fig. 4a"),
+    "fig4b": _figure(_P + "posteval:plot_role_ratio", [contracts.POSTEVAL],
+                     "role ratio per duplet, asymmetric and symmetric starts", "Fig. 4b"),
+    "fig5": _figure(_P + "noise:plot_noise_sweep", [contracts.NOISE_SWEEP],
+                    "mean fitness and success rate against the noise factor", "Fig. 5"),
+    "sbotlab-robot-tests-attempts": _figure(_P + "robot_tests:plot_attempts", [contracts.ROBOT_TESTS],
+                                            "attempts to connect per condition, beside the paper's Table 1",
+                                            "Table 1"),
+    # figures of our own
+    "sbotlab-evolution-curves": _figure(_P + "evolution:plot_evolution_curves", [contracts.EVOLUTION],
+                                        "best and mean fitness of every run by generation"),
+    "sbotlab-run-table": _figure(_P + "evolution:plot_run_table", [contracts.EVOLUTION],
+                                 "one row per run: best fitness, first generation with F = 100"),
+    "sbotlab-selection-pool": _figure(_P + "posteval:plot_selection", [contracts.SELECTION],
+                                      "the selection pool's mean fitness by generation, the chosen member"),
+    "sbotlab-posteval-heatmaps": _figure(_P + "posteval:plot_heatmaps", [contracts.POSTEVAL],
+                                         "success rate and which robot grips over (alpha, beta)"),
+    "sbotlab-snapshots-failure": _figure(_P + "trial:plot_snapshots_failure", [contracts.SNAPSHOTS],
+                                         "Fig. 3's panels for the recorded failed trial"),
+    "sbotlab-trial-success": _figure(_P + "trial:animate_trial_success", [contracts.SNAPSHOTS],
+                                     "the successful trial animated"),
+    "sbotlab-trial-failure": _figure(_P + "trial:animate_trial_failure", [contracts.SNAPSHOTS],
+                                     "the failed trial animated"),
+    "sbotlab-phases-durations": _figure(_P + "phases:plot_durations", [contracts.PHASES],
+                                        "phase durations, RA skips and the RA heading oscillation"),
+    "sbotlab-phases-activation": _figure(_P + "phases:plot_activation", [contracts.PHASES],
+                                         "mean neuron activation by role and phase"),
+    "sbotlab-phases-example": _figure(_P + "phases:plot_example", [contracts.PHASES],
+                                      "every neuron of both robots in one trial, phases shaded"),
+    "sbotlab-phases-symmetry": _figure(_P + "phases:plot_symmetry", [contracts.PHASES],
+                                       "symmetry breaking of the hidden states, role predictability"),
+    "sbotlab-robot-tests-sweep": _figure(_P + "robot_tests:plot_sweep", [contracts.ROBOT_TESTS],
+                                         "robot-test outcomes against the perception profile's strength"),
+    "sbotlab-robot-tests-recovery-i1": _figure(_P + "robot_tests:animate_recovery_i1", [contracts.ROBOT_TESTS],
+                                               "a recovery after an I1 inaccuracy, animated"),
+    "sbotlab-robot-tests-recovery-i2": _figure(_P + "robot_tests:animate_recovery_i2", [contracts.ROBOT_TESTS],
+                                               "a recovery after an I2 inaccuracy, animated"),
+    "sbotlab-variants-noise": _figure(_P + "variants:plot_noise_curves", [contracts.VARIANTS_SUMMARY],
+                                      "symmetric success against noise, one line per reconstruction variant"),
+}
 
 
-def simple(plot_fn: Callable, contract) -> Callable:
-    """A maker for ``plot_fn(ds, config=None) -> Figure`` of one dataset under ``contract``, saved as PNG + PDF."""
-
-    def make(inputs, out, config):
-        from .io import dataset_config
-        from .plots.common import save_figure
-
-        ds = contract.load(inputs[0])
-        fig = plot_fn(ds, config=config or dataset_config(ds))
-        return save_figure(fig, out)
-
-    make.__doc__ = f"Draw {getattr(plot_fn, '__name__', 'the figure')} from one dataset."
-    return make
+def spec(figure_id: str) -> FigureSpec:
+    """The table's entry for ``figure_id``; KeyError naming the known IDs otherwise."""
+    try:
+        return FIGURES[figure_id]
+    except KeyError:
+        raise KeyError(f"unknown figure {figure_id!r}; known: {', '.join(FIGURES)}") from None
 
 
-def load_plot_modules() -> dict[str, FigureEntry]:
-    """Import every module of PLOT_MODULES (a misspelt one is an ImportError) and return the registry."""
-    for name in PLOT_MODULES:
-        importlib.import_module(name)
-    return FIGURES
+def ids(animations: bool | None = None) -> list[str]:
+    """The figure IDs, in the table's order; only animations (True) or only still figures (False)."""
+    return [i for i, s in FIGURES.items() if animations is None or s.is_animation == animations]
 
 
-def make_figure(name: str, inputs, out, config=None):
-    """Draw figure ``name`` from ``inputs`` to ``out`` (what ``sbotlab figure`` runs)."""
-    load_plot_modules()
-    if name not in FIGURES:
-        raise KeyError(f"unknown figure {name!r}; known: {', '.join(sorted(FIGURES))}")
-    entry = FIGURES[name]
-    inputs = [str(p) for p in inputs]
-    if entry.n_inputs is not None and len(inputs) != entry.n_inputs:
-        raise ValueError(f"figure {name!r} takes {entry.n_inputs} dataset(s), got {len(inputs)}")
-    return entry.make(inputs, Path(out), config or {})
+def output_files(figure_id: str) -> list[str]:
+    """The file names (in ``figures/<scale>/``) the workflow writes for ``figure_id``."""
+    return [figure_id + suffix for suffix in spec(figure_id).suffixes]
+
+
+def dataset_paths(figure_id: str, data_dir: str) -> list[str]:
+    """The datasets ``figure_id`` is drawn from, as paths in ``data_dir`` (the workflow's ``data/<scale>``)."""
+    return [f"{data_dir}/{c.path}" for c in spec(figure_id).datasets]
+
+
+def draw(figure_id: str, datasets, config=None):
+    """The Figure (or Animation) of ``figure_id`` drawn from the dataset objects ``datasets``."""
+    return resolve(spec(figure_id).plot)(*datasets, config)
+
+
+def make_figure(figure_id: str, inputs, out, config=None) -> list:
+    """Open ``inputs`` under their contracts, draw ``figure_id`` and write it to ``out`` atomically.
+
+    A still figure is written as ``out`` (PNG) with a PDF beside it, an animation as a GIF.
+    Returns the written paths.
+    """
+    from .io import dataset_config
+    from .plots.common import save_animation, save_figure
+
+    entry = spec(figure_id)
+    if len(inputs) != len(entry.datasets):
+        raise ValueError(f"figure {figure_id!r} takes {len(entry.datasets)} dataset(s) "
+                         f"({', '.join(c.path for c in entry.datasets)}), got {len(inputs)}")
+    datasets = [contract.load(path) for contract, path in zip(entry.datasets, inputs)]
+    drawn = draw(figure_id, datasets, config or dataset_config(datasets[0]))
+    return [save_animation(drawn, out)] if entry.is_animation else save_figure(drawn, out)
 
 
 def figure_arguments(p):
-    # The plotting modules (matplotlib) are imported only when a figure is drawn,
-    # so that other commands start fast.
-    p.add_argument("name", help="figure to draw; 'list' prints the registered figures")
+    p.add_argument("name", metavar="ID", help="figure to draw; 'list' prints every ID with its dataset(s)")
     p.add_argument("inputs", nargs="*", metavar="DATASET")
-    p.add_argument("--out", help="output path (.png; a .pdf is written beside it) or .gif")
+    p.add_argument("--out", help="output path: .png (a .pdf is written beside it), or .gif for an animation")
     p.add_argument("--workflow-config", default=None, help="resolved workflow config, for captions")
     return run
 
 
 def run(args) -> int:
-    load_plot_modules()
     if args.name == "list":
-        for name, entry in sorted(FIGURES.items()):
-            print(f"{name}: {entry.help}")
+        for figure_id, entry in FIGURES.items():
+            datasets = " ".join(c.path for c in entry.datasets)
+            paper = f" ({entry.paper})" if entry.paper else ""
+            print(f"{figure_id}: {datasets}: {entry.help}{paper}")
         return 0
     if args.name not in FIGURES:
-        raise UsageError(f"unknown figure {args.name!r}; known: {', '.join(sorted(FIGURES))}")
+        raise UsageError(f"unknown figure {args.name!r}; 'sbotlab figure list' names them")
     entry = FIGURES[args.name]
     if not args.out or not args.inputs:
         raise UsageError("figure: give the input dataset(s) and --out")
-    if entry.n_inputs is not None and len(args.inputs) != entry.n_inputs:
-        raise UsageError(f"figure {args.name!r} takes {entry.n_inputs} dataset(s), got {len(args.inputs)}")
+    if len(args.inputs) != len(entry.datasets):
+        raise UsageError(f"figure {args.name!r} takes {len(entry.datasets)} dataset(s) "
+                         f"({', '.join(c.path for c in entry.datasets)}), got {len(args.inputs)}")
+    wanted = entry.suffixes[0]
+    if not args.out.endswith(wanted):
+        raise UsageError(f"figure {args.name!r} is written as {' + '.join(entry.suffixes)}: --out must end in {wanted}")
     out = writable_output(args.out)
     config = load_workflow_config(args.workflow_config)
-    for path in make_figure(args.name, args.inputs, out, config) or []:
+    for path in make_figure(args.name, args.inputs, out, config):
         print(f"wrote {path}")
     return 0

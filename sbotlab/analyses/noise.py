@@ -338,12 +338,6 @@ def breakdown_arguments(p):
     return run_breakdown
 
 
-def figure_arguments(f):
-    f.add_argument("sweep", help="noise_sweep.nc")
-    f.add_argument("--out", required=True, help="PNG path (a PDF is written beside it)")
-    return run_figure
-
-
 def _sweep_inputs(args):
     """Check a sweep command's options; (output path, workflow config, genotype, selection info)."""
     if args.trials < 1:
@@ -384,13 +378,4 @@ def run_breakdown(args):
         row = ds.sel(component=name)
         print(f"{name:>8}: " + "  ".join(f"{s:g}:{r:.0%}" for s, r in zip(row.noise_scale.values, row.success_rate.values)))
     print(f"wrote {out}")
-    return 0
-
-
-def run_figure(args):
-    from ..plots import noise as plot
-
-    ds = contracts.load_noise_sweep(args.sweep)
-    for path in plot.noise_figure(ds, args.out):
-        print(f"wrote {path}")
     return 0

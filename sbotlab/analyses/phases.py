@@ -614,15 +614,6 @@ def phases_arguments(q):
     return run_phases
 
 
-def figures_arguments(f):
-    f.add_argument("phases", help="phases.nc")
-    f.add_argument("--durations", required=True, help="PNG: phase durations and RA oscillation")
-    f.add_argument("--activation", required=True, help="PNG: activation heat map")
-    f.add_argument("--example", required=True, help="PNG: example neuron time series")
-    f.add_argument("--symmetry", required=True, help="PNG: symmetry breaking and role predictability")
-    return run_figures
-
-
 def run_traces(args):
     if args.trials < 2:
         raise UsageError(f"--trials must be at least 2 (half asymmetric, half symmetric), got {args.trials}")
@@ -652,18 +643,4 @@ def run_phases(args):
     for line in summary_lines(ds):
         print(line)
     print(f"wrote {out}")
-    return 0
-
-
-def run_figures(args):
-    from ..plots import phases as plot
-
-    ds = contracts.load_phases(args.phases)
-    written = []
-    written += plot.durations_figure(ds, args.durations)
-    written += plot.activation_figure(ds, args.activation)
-    written += plot.example_figure(ds, args.example)
-    written += plot.symmetry_figure(ds, args.symmetry)
-    for path in written:
-        print(f"wrote {path}")
     return 0

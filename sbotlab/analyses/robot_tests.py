@@ -429,32 +429,3 @@ def run(args):
               f"failures {row['failures']}, unresolved {row['unresolved']}")
     print(f"wrote {out}")
     return 0
-
-
-def figures_arguments(f):
-    f.add_argument("robot_tests", help="robot_tests.nc")
-    f.add_argument("--attempts", required=True, help="PNG: attempts per condition (a PDF is written beside it)")
-    f.add_argument("--sweep", required=True, help="PNG: the profile-strength sweep (a PDF beside it)")
-    f.add_argument("--gif-i1", required=True, help="GIF: an I1 recovery")
-    f.add_argument("--gif-i2", required=True, help="GIF: an I2 recovery")
-    return run_figures
-
-
-def run_figures(args):
-    from ..io import dataset_config
-    from ..plots import robot_tests as plot
-    from ..plots.common import save_figure
-    from ..plots.trial import write_gif
-
-    ds = contracts.load_robot_tests(args.robot_tests)
-    config = dataset_config(ds)
-    for path in (*save_figure(plot.plot_attempts(ds, config), args.attempts),
-                 *save_figure(plot.plot_sweep(ds, config), args.sweep)):
-        print(f"wrote {path}")
-    for kind, path in (("I1", args.gif_i1), ("I2", args.gif_i2)):
-        snap = as_snapshots(ds, kind)
-        title = f"{kind} recovery"
-        stride = gif_stride(int(snap.end_step.values[0])) if snap.sizes.get("trial") else 4
-        missing = f"No trial of this controller failed its first attempt as {kind} and then connected."
-        print(f"wrote {write_gif(snap, path, example=kind, title=title, missing=missing, step_stride=stride)}")
-    return 0

@@ -8,9 +8,8 @@ chosen one's: a paired comparison on the same trials, tied when the 95 %
 normal-approximation interval of the mean difference holds 0.
 
 ``sbotlab variants-summary``: one row per variant (the baseline first) of the
-quantities the chapter reports, from each variant's datasets.
-
-``sbotlab variants-figure``: the symmetric noise curves of all variants.
+quantities the chapter reports, from each variant's datasets (its figure:
+``sbotlab figure sbotlab-variants-noise``).
 """
 from __future__ import annotations
 
@@ -254,13 +253,6 @@ def summary_arguments(s):
     return _run_summary
 
 
-def figure_arguments(f):
-    f.add_argument("summary")
-    f.add_argument("--out", required=True)
-    f.add_argument("--workflow-config", default=None)
-    return _run_figure
-
-
 def _run_pool_roles(args):
     check_positive(args, "top", "theta_n", "trials_per_duplet", "max_collisions", what="must be a positive integer")
     out = writable_output(args.out)
@@ -286,19 +278,6 @@ def _run_summary(args):
     write_dataset(ds, out, config=config, contract=contracts.VARIANTS_SUMMARY)
     print(f"wrote {out}")
     return 0
-
-
-def _run_figure(args):
-    from ..plots.common import save_figure
-    from ..plots.variants import noise_curves
-
-    config = load_workflow_config(args.workflow_config)
-    ds = contracts.load_variants_summary(args.summary)
-    save_figure(noise_curves(ds, config), args.out)
-    return 0
-
-
-# ---------------------------------------------------------------- does the strategy skip the RA phase?
 
 
 def ra_diagnostics(traces: xr.Dataset, amplitudes=(10.0, 5.0, 2.5)) -> dict:

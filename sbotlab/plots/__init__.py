@@ -1,11 +1,9 @@
 """Plotting functions shared by the workflow and the book.
 
-Two kinds of function live here:
-
-* ``plot_*(ds, config=None)`` (evolution, geometry, posteval, trial) and
-  ``variants.noise_curves`` take a dataset and return a matplotlib Figure;
-  ``save_figure`` writes a Figure as PNG and PDF atomically.
-* ``noise.noise_figure`` and the ``*_figure`` functions of ``phases`` take a
-  dataset and a PNG path, draw, write PNG + PDF and return the written paths.
+Every figure is ``plot_*(dataset, config=None) -> matplotlib Figure`` and
+every animation ``animate_*(dataset, config=None) -> common.Animation``;
+``save_figure`` writes a Figure as PNG and PDF, ``save_animation`` an
+Animation as a GIF, both atomically.  ``sbotlab.figures.FIGURES`` names the
+ones the workflow draws, by figure ID.
 """
 from .common import save_figure, scale_caption, PALETTE  # noqa: F401

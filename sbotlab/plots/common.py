@@ -1,8 +1,12 @@
-"""Common plotting helpers: style, colour-blind-safe palette, atomic PNG + PDF output."""
+"""Common plotting helpers: style, colour-blind-safe palette, atomic PNG + PDF and GIF output."""
 from __future__ import annotations
 
 import io as _io
+import os
+import tempfile
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable, Sequence
 
 import matplotlib
 
@@ -78,6 +82,37 @@ def save_figure(fig, path_png, formats=("png", "pdf"), dpi=150):
         written.append(io.write_bytes_atomic(buf.getvalue(), base.with_suffix("." + fmt)))
     plt.close(fig)
     return written
+
+
+@dataclass
+class Animation:
+    """What an ``animate_*(dataset, config)`` function returns: a figure, the frames and how to draw one."""
+
+    figure: object  # matplotlib Figure
+    draw: Callable  # draw(frame): redraws the figure for one entry of ``frames``
+    frames: Sequence
+    fps: int = 8
+
+
+def save_animation(anim: Animation, path, dpi=72) -> Path:
+    """Write ``anim`` to ``path`` as a GIF (PillowWriter), atomically; closes its figure.  Returns the path."""
+    from matplotlib import animation
+
+    path = Path(path)
+    player = animation.FuncAnimation(anim.figure, anim.draw, frames=list(anim.frames), blit=False)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".tmp.gif", dir=path.parent)
+    os.close(fd)
+    tmp = Path(tmp)
+    try:
+        player.save(tmp, writer=animation.PillowWriter(fps=anim.fps), dpi=dpi)
+        io.commit_atomic(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    finally:
+        plt.close(anim.figure)
+    return path
 
 
 # Whether figures draw their scale line themselves.  The workflow's figure files

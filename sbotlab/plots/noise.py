@@ -1,12 +1,10 @@
 """Fig. 5: average fitness against the noise factor, one line per condition."""
 from __future__ import annotations
 
-import json
-
 import numpy as np
 
 from .. import paper
-from .common import PAGE_WIDTH_IN, PALETTE, PAPER_STYLE, SMALL_PT, save_figure, scale_caption
+from .common import PAGE_WIDTH_IN, PALETTE, PAPER_STYLE, SMALL_PT, scale_caption
 
 LABELS = {"asymmetric": "asymmetric (α ≠ β)", "symmetric": "symmetric (α = β)", "symmetric+1": "symmetric + 1° (α = β + 1°)"}
 STYLES = {"asymmetric": "-", "symmetric": "--", "symmetric+1": ":"}
@@ -17,7 +15,7 @@ def _symlog_threshold(levels) -> float:
     return float(positive.min()) if len(positive) else 1.0
 
 
-def noise_figure(ds, path_png):
+def plot_noise_sweep(ds, config=None):
     """Mean fitness (95 % bootstrap band) and success rate against the noise factor.
 
     The x axis is symlog: logarithmic above the smallest non-zero level and
@@ -55,8 +53,7 @@ def noise_figure(ds, path_png):
     )
     ax_f.set_title("Mean fitness against noise (cf. Fig. 5)")
     ax_s.set_title("Success rate against noise")
-    config = json.loads(ds.attrs.get("config", "{}"))
-    caption = scale_caption(config)
+    caption = scale_caption(config or {})
     if caption:
         fig.suptitle(caption, fontsize=SMALL_PT, color="0.4")
-    return save_figure(fig, path_png)
+    return fig

@@ -1,12 +1,15 @@
-"""Figures of the behavioural-phase and neural-dynamics analysis (``phases.nc``)."""
+"""Figures of the behavioural-phase and neural-dynamics analysis (``phases.nc``).
+
+``plot_durations``, ``plot_activation``, ``plot_example`` and ``plot_symmetry``,
+each ``(ds, config) -> Figure``.
+"""
 from __future__ import annotations
 
-import json
 import textwrap
 
 import numpy as np
 
-from .common import PAGE_WIDTH_IN, PALETTE, SMALL_PT, save_figure, scale_caption
+from .common import PAGE_WIDTH_IN, PALETTE, SMALL_PT, scale_caption
 
 PHASE_COLOURS = {0: PALETTE[7], 1: PALETTE[2], 2: PALETTE[1], 3: PALETTE[3]}
 PHASE_NAMES = {0: "starting", 1: "RA", 2: "gripping", 3: "grip"}
@@ -15,8 +18,8 @@ PHASE_NAMES = {0: "starting", 1: "RA", 2: "gripping", 3: "grip"}
 CAPTION_CHARS, NOTE_CHARS = 85, 70
 
 
-def _caption(fig, ds, extra=""):
-    caption = scale_caption(json.loads(ds.attrs.get("config", "{}")))
+def _caption(fig, config, extra=""):
+    caption = scale_caption(config or {})
     text = "; ".join(t for t in (caption, extra) if t)
     if text:
         fig.suptitle(textwrap.fill(text, CAPTION_CHARS), fontsize=SMALL_PT, color="0.4")
@@ -35,7 +38,7 @@ def _counts_line(ds):
     return "; ".join(parts)
 
 
-def durations_figure(ds, path_png):
+def plot_durations(ds, config=None):
     """Phase durations of successful trials, RA-skip fractions, and the RA oscillation spectra by role."""
     import matplotlib.pyplot as plt
 
@@ -100,8 +103,8 @@ def durations_figure(ds, path_png):
     ax.set_xlabel("frequency (Hz)")
     ax.set_ylabel("mean normalised periodogram")
     ax.set_title("RA-phase turning-rate spectrum")
-    _caption(fig, ds, _counts_line(ds))
-    return save_figure(fig, path_png)
+    _caption(fig, config, _counts_line(ds))
+    return fig
 
 
 def _pct(x):
@@ -109,7 +112,7 @@ def _pct(x):
     return "n/a" if not np.isfinite(v) else f"{v:.0%}"
 
 
-def activation_figure(ds, path_png):
+def plot_activation(ds, config=None):
     """Heat maps of the mean Z(y + bias) per neuron and phase, for gripper and grippee, and their difference."""
     import matplotlib.pyplot as plt
 
@@ -138,8 +141,8 @@ def activation_figure(ds, path_png):
     axes[2].set_title("gripper − grippee")
     axes[2].grid(False)
     fig.colorbar(im2, ax=axes[2], label="difference", shrink=0.9)
-    _caption(fig, ds, "phases detected from behaviour; mean of per-trial means over successful trials")
-    return save_figure(fig, path_png)
+    _caption(fig, config, "phases detected from behaviour; mean of per-trial means over successful trials")
+    return fig
 
 
 def _shade(ax, time, labels):
@@ -154,7 +157,7 @@ def _shade(ax, time, labels):
             start = t
 
 
-def example_figure(ds, path_png):
+def plot_example(ds, config=None):
     """All 10 neurons of both robots in one trial, phases shaded, with both turning rates."""
     import matplotlib.pyplot as plt
 
@@ -200,8 +203,8 @@ def example_figure(ds, path_png):
     if ex >= 0:
         title += f" ({ds['condition'].values[ex]}, α = {float(ds.alpha[ex]):.0f}°, β = {float(ds.beta[ex]):.0f}°)"
     axes[0].set_title(title)
-    _caption(fig, ds)
-    return save_figure(fig, path_png)
+    _caption(fig, config)
+    return fig
 
 
 # The two growth rates of |y_L - y_R|, by variable of phases.nc, each with the one name the book uses for it.
@@ -217,7 +220,7 @@ def symmetric_growth(ds, name="growth_rate"):
     return g[np.isfinite(g)]
 
 
-def symmetry_figure(ds, path_png):
+def plot_symmetry(ds, config=None):
     """|y_L - y_R| over time (log scale) and the role predictability from y_L - y_R against time."""
     import matplotlib.pyplot as plt
 
@@ -281,5 +284,5 @@ def symmetry_figure(ds, path_png):
     ax2.set_xlabel("time (s)")
     ax2.set_ylabel(f"{int(ds.attrs.get('role_folds', 5))}-fold CV accuracy")
     ax2.set_title("Who becomes the gripper? Linear discriminant on y_L − y_R")
-    _caption(fig, ds, _counts_line(ds))
-    return save_figure(fig, path_png)
+    _caption(fig, config, _counts_line(ds))
+    return fig

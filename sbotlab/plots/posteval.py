@@ -1,9 +1,8 @@
 """Figures of the selection and the post-evaluation (Fig. 4 and beyond).
 
-* ``plot_fig4(ds)``: Fig. 4a and 4b side by side.
-* ``plot_success_rate(ds)`` / ``plot_role_ratio(ds)``: one panel each.
-* ``plot_heatmaps(ds)``: success rate and which robot grips over (alpha, beta).
-* ``plot_selection(sel)``: the selection pool's mean fitness by generation.
+* ``plot_success_rate(ds, config)``: Fig. 4a; ``plot_role_ratio(ds, config)``: Fig. 4b.
+* ``plot_heatmaps(ds, config)``: success rate and which robot grips over (alpha, beta).
+* ``plot_selection(sel, config)``: the selection pool's mean fitness by generation.
 
 ``ds`` is ``posteval.nc`` (or any dataset with its layout), ``sel`` is
 ``selection.nc``.  The paper's values are drawn beside the boxes with
@@ -90,46 +89,31 @@ def _groups(ds, var):
     return [(name, v[sym == flag]) for name, flag in DUPLET_KINDS]
 
 
-def _new_ax(ax, size=(4.2, 4.2)):
-    if ax is None:
-        fig, ax = plt.subplots(figsize=size)
-        return fig, ax
-    return ax.figure, ax
-
-
-def plot_success_rate(ds, config=None, ax=None):
-    """Fig. 4a: box plots of the per-duplet success rate (%), asymmetric vs symmetric duplets."""
-    fig, ax = _new_ax(ax)
+def _fig4_panel(ds, config, var, paper_keys, ylabel, title, ylim):
+    """One panel of Fig. 4 as a figure: the boxes, the paper's values beside them, a legend and the caption."""
     p = paper.POSTEVAL
-    _box_panel(ax, _groups(ds, "success_rate"),
-               [100 * paper.value(p, "median_success_asymmetric"), 100 * paper.value(p, "median_success_symmetric")],
-               "success rate (%)", "(a) success rate", (-5, 105))
-    return fig
-
-
-def plot_role_ratio(ds, config=None, ax=None):
-    """Fig. 4b: box plots of the per-duplet role ratio (%), asymmetric vs symmetric; NaN duplets counted."""
-    fig, ax = _new_ax(ax)
-    p = paper.POSTEVAL
-    _box_panel(ax, _groups(ds, "role_ratio"),
-               [100 * paper.value(p, "role_ratio_asymmetric"), 100 * paper.value(p, "role_ratio_symmetric")],
-               "role ratio (%)", "(b) role ratio", (40, 105))
-    return fig
-
-
-def plot_fig4(ds, config=None):
-    """Fig. 4: (a) success rate and (b) role ratio per duplet, with the paper's values beside the boxes."""
-    fig, (a, b) = plt.subplots(1, 2, figsize=(PAGE_WIDTH_IN, 4.3))
-    plot_success_rate(ds, config, ax=a)
-    plot_role_ratio(ds, config, ax=b)
-    n = ds.sizes.get("trial", "?")
+    fig, ax = plt.subplots(figsize=(PAGE_WIDTH_IN * 0.6, 4.6))
+    _box_panel(ax, _groups(ds, var), [100 * paper.value(p, key) for key in paper_keys], ylabel, title, ylim)
     handles = [Line2D([], [], linestyle="--", linewidth=2.5, color="black", label="median (this reproduction)"),
                Line2D([], [], marker="<", markersize=8, linestyle="none", color=PAPER_STYLE["color"],
                       label="paper, section 6.2")]
-    fig.legend(handles=handles, loc="upper center", ncol=2, fontsize=SMALL_PT, frameon=False, bbox_to_anchor=(0.5, 1.03))
-    _caption(fig, ds, config, f"each point: one duplet, {n} trials; {ds.attrs.get('end_criterion', '')}")
+    fig.legend(handles=handles, loc="upper center", ncol=2, fontsize=SMALL_PT, frameon=False, bbox_to_anchor=(0.5, 1.06))
+    n = ds.sizes.get("trial", "?")
+    _caption(fig, ds, config, f"each point: one duplet, {n} trials; {ds.attrs.get('end_criterion', '')}", width=70)
     fig.tight_layout()
     return fig
+
+
+def plot_success_rate(ds, config=None):
+    """Fig. 4a: box plots of the per-duplet success rate (%), asymmetric vs symmetric duplets."""
+    return _fig4_panel(ds, config, "success_rate", ("median_success_asymmetric", "median_success_symmetric"),
+                       "success rate (%)", "(a) success rate", (-5, 105))
+
+
+def plot_role_ratio(ds, config=None):
+    """Fig. 4b: box plots of the per-duplet role ratio (%), asymmetric vs symmetric; NaN duplets counted."""
+    return _fig4_panel(ds, config, "role_ratio", ("role_ratio_asymmetric", "role_ratio_symmetric"),
+                       "role ratio (%)", "(b) role ratio", (40, 105))
 
 
 # ---------------------------------------------------------------- heat maps
@@ -223,17 +207,3 @@ def plot_selection(sel, config=None):
     _caption(fig, sel, config, f"{note}; {n} trials per pool member; chosen: run {int(sel['chosen_run'])}, generation {cg}")
     fig.tight_layout()
     return fig
-
-
-def _register():
-    from .. import contracts, figures
-
-    figures.register_figure("fig4", figures.simple(plot_fig4, contracts.POSTEVAL),
-                            help="Fig. 4a/4b box plots from posteval.nc")
-    figures.register_figure("posteval-heatmaps", figures.simple(plot_heatmaps, contracts.POSTEVAL),
-                            help="success rate and gripper over (alpha, beta) from posteval.nc")
-    figures.register_figure("selection", figures.simple(plot_selection, contracts.SELECTION),
-                            help="selection pool fitness by generation from selection.nc")
-
-
-_register()

@@ -4,6 +4,8 @@
   each attempt, per condition, beside the paper's Table 1.
 * ``plot_sweep(ds, config) -> Figure``: first-attempt success, all successes,
   failures and failed attempts against the perception profile's strength.
+* ``animate_recovery_i1(ds, config)`` / ``animate_recovery_i2(ds, config) -> Animation``:
+  the recorded trial whose first attempt failed as I1 (I2) and that then connected.
 """
 from __future__ import annotations
 
@@ -11,7 +13,7 @@ import numpy as np
 
 from .. import paper
 from ..analyses import robot_tests as rt
-from .common import PAGE_WIDTH_IN, PALETTE, SMALL_PT, save_figure, scale_caption
+from .common import PAGE_WIDTH_IN, PALETTE, SMALL_PT, Animation, scale_caption
 
 ATTEMPT_LABELS = ("1st", "2nd", "3rd", "later", "failures", "unresolved")
 
@@ -84,3 +86,23 @@ def plot_sweep(ds, config=None):
         fig.text(0.01, -0.02, cap, fontsize=SMALL_PT, color="0.3", va="top")
     return fig
 
+
+
+def animate_recovery(ds, kind: str) -> Animation:
+    """The recorded recovery from a failed first attempt of ``kind`` ("I1" or "I2"), or a frame saying there is none."""
+    from .trial import animate_trial
+
+    snap = rt.as_snapshots(ds, kind)
+    stride = rt.gif_stride(int(snap.end_step.values[0])) if snap.sizes.get("trial") else 4
+    missing = f"No trial of this controller failed its first attempt as {kind} and then connected."
+    return animate_trial(snap, example=kind, title=f"{kind} recovery", missing=missing, step_stride=stride)
+
+
+def animate_recovery_i1(ds, config=None) -> Animation:
+    """A recovery after an I1 inaccuracy (maladroit manoeuvres) at the first attempt."""
+    return animate_recovery(ds, "I1")
+
+
+def animate_recovery_i2(ds, config=None) -> Animation:
+    """A recovery after an I2 inaccuracy (both robots gripping) at the first attempt."""
+    return animate_recovery(ds, "I2")

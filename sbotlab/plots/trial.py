@@ -8,8 +8,9 @@ length grows as the gripper closes (claw length 2 cm x (1 - aperture)), as
 in the simulator; trajectories are drawn up to the shown step and penalised
 collisions are marked with a cross.
 
-* ``plot_snapshots(snap, example="success", config=None) -> Figure``
-* ``write_gif(snap, path, example="success", ...) -> Path`` (PillowWriter, atomic)
+* ``plot_snapshots(snap, config)`` (Fig. 3) and ``plot_snapshots_failure(snap, config)``: Figures
+* ``animate_trial_success(snap, config)`` / ``animate_trial_failure(snap, config)``: Animations
+  (``animate_trial`` with its options; ``plots.common.save_animation`` writes the GIF)
 
 When the requested kind of trial was not found among the recorded ones, the
 figure says so instead of showing something else under that name.
@@ -18,18 +19,12 @@ from __future__ import annotations
 
 import textwrap
 
-import os
-import tempfile
-from pathlib import Path
-
 import numpy as np
 import matplotlib.pyplot as plt
-from matplotlib import animation
 from matplotlib.patches import Circle, Polygon
 
-from .. import contracts, io
 from ..world import WorldParams
-from .common import PAGE_WIDTH_IN, PALETTE, SMALL_PT, scale_caption
+from .common import PAGE_WIDTH_IN, PALETTE, SMALL_PT, Animation, scale_caption
 
 _W = WorldParams()
 ROBOT_COLORS = {"L": PALETTE[0], "R": PALETTE[1]}
@@ -139,8 +134,18 @@ def _missing_text(snap, example) -> str:
             f"({a.get('n_recorded_success', '?')} succeeded)")
 
 
-def plot_snapshots(snap, example="success", config=None):
-    """Fig. 3: the trial of kind ``example`` at five steps (initial, starting, role allocation, gripping, grip).
+def plot_snapshots(snap, config=None):
+    """Fig. 3: the successful trial at five steps (initial, starting, role allocation, gripping, grip)."""
+    return snapshots_figure(snap, "success", config)
+
+
+def plot_snapshots_failure(snap, config=None):
+    """Fig. 3's panels for the recorded failed trial (beyond the paper)."""
+    return snapshots_figure(snap, "failure", config)
+
+
+def snapshots_figure(snap, example="success", config=None):
+    """The trial of kind ``example`` at five steps, as in Fig. 3.
 
     The steps are ``phase_step``: for a successful trial whose detected phases
     include an RA phase (``phases_detected``), the middle step of each detected
@@ -188,70 +193,41 @@ def plot_snapshots(snap, example="success", config=None):
     return fig
 
 
-def write_gif(snap, path, example="success", step_stride=4, fps=8, dpi=72, title=None, missing=None):
-    """Animate the trial of kind ``example`` to ``path`` (GIF via PillowWriter), written atomically.
+def animate_trial(snap, example="success", step_stride=4, fps=8, title=None, missing=None) -> Animation:
+    """The trial of kind ``example`` animated, one frame every ``step_stride`` steps, the last held a second.
 
     ``title`` replaces the first line of the frame's title.  Without such a
-    trial the GIF is a single frame saying so (``missing``, if given, says why).
+    trial the animation is a single frame saying so (``missing``, if given, says why).
     """
-    path = Path(path)
     tr = _trial(snap, example)
     if tr is None:
         fig = _message_figure(textwrap.fill(missing or _missing_text(snap, example) + ".", 50), size=(5, 2.5))
-        frames = [0]
-        update = lambda i: ()  # noqa: E731
-    else:
-        T = int(tr["end_step"].item())
-        frames = list(range(0, T + 1, max(1, int(step_stride))))
-        if frames[-1] != T:
-            frames.append(T)
-        frames += [T] * int(fps)  # hold the last frame for a second (repeats are cheap to draw)
-        limits = _limits(tr, T)
-        fig, ax = plt.subplots(figsize=(4.5, 5.2))
-        fig.subplots_adjust(top=0.76, bottom=0.1)  # room for the four-line title
-        kind = "successful" if example == "success" else "failed"
-        head = f"{kind} trial" if title is None else textwrap.fill(title, 60)
-        head += f", (alpha, beta) = ({float(tr['alpha']):.0f}, {float(tr['beta']):.0f}) deg"
+        return Animation(fig, lambda i: (), [0], fps)
+    T = int(tr["end_step"].item())
+    frames = list(range(0, T + 1, max(1, int(step_stride))))
+    if frames[-1] != T:
+        frames.append(T)
+    frames += [T] * int(fps)  # hold the last frame for a second (repeats are cheap to draw)
+    limits = _limits(tr, T)
+    fig, ax = plt.subplots(figsize=(4.5, 5.2))
+    fig.subplots_adjust(top=0.76, bottom=0.1)  # room for the four-line title
+    kind = "successful" if example == "success" else "failed"
+    head = f"{kind} trial" if title is None else textwrap.fill(title, 60)
+    head += f", (alpha, beta) = ({float(tr['alpha']):.0f}, {float(tr['beta']):.0f}) deg"
 
-        def update(step):
-            ax.clear()
-            draw_state(ax, tr, step, limits, head + ("\n" + _outcome(tr) if step >= T else ""))
-            return ()
+    def draw(step):
+        ax.clear()
+        draw_state(ax, tr, step, limits, head + ("\n" + _outcome(tr) if step >= T else ""))
+        return ()
 
-    anim = animation.FuncAnimation(fig, update, frames=frames, blit=False)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".tmp.gif", dir=path.parent)
-    os.close(fd)
-    tmp = Path(tmp)
-    try:
-        anim.save(tmp, writer=animation.PillowWriter(fps=fps), dpi=dpi)
-        io.commit_atomic(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    finally:
-        plt.close(fig)
-    return path
+    return Animation(fig, draw, frames, fps)
 
 
-def _gif_maker(example):
-    def make(inputs, out, config):
-        ds = contracts.load_snapshots(inputs[0])
-        return [write_gif(ds, out, example=example)]
-
-    return make
+def animate_trial_success(snap, config=None) -> Animation:
+    """The recorded successful trial, every fourth step (figures/<scale>/sbotlab-trial-success.gif)."""
+    return animate_trial(snap, "success")
 
 
-def _register():
-    from .. import figures
-
-    figures.register_figure("fig3", figures.simple(plot_snapshots, contracts.SNAPSHOTS),
-                            help="Fig. 3 snapshots of a successful trial from snapshots.nc")
-    figures.register_figure("fig3-failure", figures.simple(lambda ds, config=None: plot_snapshots(ds, "failure", config),
-                                                           contracts.SNAPSHOTS),
-                            help="the same for a failed trial")
-    figures.register_figure("trial-gif-success", _gif_maker("success"), help="GIF of the successful trial")
-    figures.register_figure("trial-gif-failure", _gif_maker("failure"), help="GIF of the failed trial")
-
-
-_register()
+def animate_trial_failure(snap, config=None) -> Animation:
+    """The recorded failed trial, every fourth step (figures/<scale>/sbotlab-trial-failure.gif)."""
+    return animate_trial(snap, "failure")

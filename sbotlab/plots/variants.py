@@ -8,7 +8,7 @@ from .common import PAGE_WIDTH_IN, PALETTE, PAPER_STYLE, SMALL_PT, fit_to_page, 
 from .noise import _symlog_threshold
 
 
-def noise_curves(ds, config=None):
+def plot_noise_curves(ds, config=None):
     """Top: symmetric success rate against the noise factor per variant (asymmetric dotted).
     Bottom: the baseline's and each variant's symmetric success with only motor noise scaled.
 
