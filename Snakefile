@@ -41,6 +41,7 @@ include: "workflow/rules/noise.smk"
 include: "workflow/rules/phases.smk"
 include: "workflow/rules/robot_tests.smk"
 include: "workflow/rules/variants.smk"
+include: "workflow/rules/figures.smk"
 include: "workflow/rules/book.smk"
 
 

@@ -588,25 +588,6 @@ def show_figure(fig, caption: str, scale_line: str = "") -> None:
     display(Markdown(text))
 
 
-def show_saved(plot_fn, *args, caption: str, scale_line: str = "", **kwargs) -> None:
-    """Call a plotting function that saves its figure (``plot_fn(*args, path_png)``) and display the PNG.
-
-    For the workflow's figure functions that write ``figures/<scale>/`` files
-    themselves: the book calls the same function on a temporary path.
-    """
-    from IPython.display import Image, Markdown, display
-
-    with tempfile.TemporaryDirectory() as tmp:
-        png = Path(tmp) / "figure.png"
-        plot_fn(*args, png, **kwargs)
-        data = png.read_bytes()
-    display(Image(data=data, format="png"))
-    text = f"**Figure.** {caption.strip()}"
-    if scale_line:
-        text += f" *({scale_line})*"
-    display(Markdown(text))
-
-
 def show_gif(path, caption: str, scale_line: str = "") -> None:
     """Display an animated GIF file with a caption."""
     from IPython.display import Image, Markdown, display

@@ -1,7 +1,8 @@
 # Shared by every stage: the resolved and checked config, paths, the job
 # environment, the helpers of the Snakefile's own rules, the command-line
-# options of a stage from its config section, and the reconstruction
-# variants' input and parameter functions (workflow/rules/variants.smk).
+# options of a stage from its config section, the reconstruction variants'
+# input and parameter functions (workflow/rules/variants.smk) and the
+# figures' input function (workflow/rules/figures.smk).
 # Functions only, no rules.
 import json
 import os
@@ -16,6 +17,7 @@ from sbotlab.config import check as check_config
 from sbotlab.config import checkpoint_tag
 from sbotlab.config import resolve as resolve_config
 from sbotlab.locks import clear_stale_lock, record_owner
+from sbotlab import figures as _figures
 from sbotlab import variants as _variants
 
 _resolved = resolve_config(config)
@@ -155,3 +157,8 @@ def noise_params():
         trials=lambda wc: variant_cfg(wc)["noise"]["trials"],
         seed=lambda wc: variant_cfg(wc)["noise"]["seed"],
     )
+
+
+def figure_datasets(wc):
+    """The datasets figure ``wc.figure`` is drawn from (sbotlab.figures.FIGURES), in data/<scale>/."""
+    return _figures.dataset_paths(wc.figure, DATA)

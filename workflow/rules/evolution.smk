@@ -78,32 +78,3 @@ rule evolution_combined:
         mem_mb=2000,
     shell:
         "{params.sbotlab} evolution-combine {input} --out {output} --workflow-config {params.config_json} > {log} 2>&1"
-
-
-rule evolution_figures:
-    input:
-        f"{DATA}/evolution.nc",
-    output:
-        curves=f"{FIGURES}/evolution_curves.png",
-        curves_pdf=f"{FIGURES}/evolution_curves.pdf",
-        table=f"{FIGURES}/run_table.png",
-        table_pdf=f"{FIGURES}/run_table.pdf",
-        csv=f"{DATA}/run_table.csv",
-    log:
-        f"{LOGS}/evolution_figures.log",
-    benchmark:
-        f"{BENCH}/evolution_figures.tsv"
-    params:
-        **COMMON,
-    threads: 1
-    conda:
-        conda_env
-    resources:
-        runtime=10,
-        mem_mb=2000,
-    shell:
-        "{params.sbotlab} evolution-figures {input} --curves {output.curves} --table {output.table} "
-        "--csv {output.csv} > {log} 2>&1"
-
-
-ALL_TARGETS += rules.evolution_figures.output

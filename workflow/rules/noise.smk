@@ -30,29 +30,7 @@ rule noise_sweep:
         "--trials {params.trials} --seed {params.seed} --workflow-config {params.config_json} > {log} 2>&1"
 
 
-rule noise_figure:
-    input:
-        f"{DATA}/noise_sweep.nc",
-    output:
-        png=f"{FIGURES}/noise_sweep.png",
-        pdf=f"{FIGURES}/noise_sweep.pdf",
-    log:
-        f"{LOGS}/noise_figure.log",
-    benchmark:
-        f"{BENCH}/noise_figure.tsv"
-    params:
-        **COMMON,
-    threads: 1
-    conda:
-        conda_env
-    resources:
-        runtime=5,
-        mem_mb=1500,
-    shell:
-        "{params.sbotlab} noise-figure {input} --out {output.png} > {log} 2>&1"
-
-
-ALL_TARGETS += rules.noise_figure.output
+ALL_TARGETS.append(f"{DATA}/noise_sweep.nc")
 
 
 rule noise_breakdown:

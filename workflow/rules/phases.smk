@@ -49,33 +49,4 @@ rule phases:
         "{params.sbotlab} phases {input} --out {output} --workflow-config {params.config_json} > {log} 2>&1"
 
 
-rule phases_figures:
-    input:
-        f"{DATA}/phases.nc",
-    output:
-        durations=f"{FIGURES}/phases_durations.png",
-        durations_pdf=f"{FIGURES}/phases_durations.pdf",
-        activation=f"{FIGURES}/phases_activation.png",
-        activation_pdf=f"{FIGURES}/phases_activation.pdf",
-        example=f"{FIGURES}/phases_example.png",
-        example_pdf=f"{FIGURES}/phases_example.pdf",
-        symmetry=f"{FIGURES}/phases_symmetry.png",
-        symmetry_pdf=f"{FIGURES}/phases_symmetry.pdf",
-    log:
-        f"{LOGS}/phases_figures.log",
-    benchmark:
-        f"{BENCH}/phases_figures.tsv"
-    params:
-        **COMMON,
-    threads: 1
-    conda:
-        conda_env
-    resources:
-        runtime=5,
-        mem_mb=1500,
-    shell:
-        "{params.sbotlab} phases-figures {input} --durations {output.durations} --activation {output.activation} "
-        "--example {output.example} --symmetry {output.symmetry} > {log} 2>&1"
-
-
-ALL_TARGETS += rules.phases_figures.output
+ALL_TARGETS.append(f"{DATA}/phases.nc")

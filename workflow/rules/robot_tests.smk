@@ -29,31 +29,4 @@ rule robot_tests:
         "--workflow-config {params.config_json} > {log} 2>&1"
 
 
-rule robot_tests_figures:
-    input:
-        f"{DATA}/robot_tests.nc",
-    output:
-        attempts=f"{FIGURES}/robot_tests_attempts.png",
-        attempts_pdf=f"{FIGURES}/robot_tests_attempts.pdf",
-        sweep=f"{FIGURES}/robot_tests_sweep.png",
-        sweep_pdf=f"{FIGURES}/robot_tests_sweep.pdf",
-        gif_i1=f"{FIGURES}/robot_tests_recovery_I1.gif",
-        gif_i2=f"{FIGURES}/robot_tests_recovery_I2.gif",
-    log:
-        f"{LOGS}/robot_tests_figures.log",
-    benchmark:
-        f"{BENCH}/robot_tests_figures.tsv"
-    params:
-        **COMMON,
-    threads: 1
-    conda:
-        conda_env
-    resources:
-        runtime=10,
-        mem_mb=1500,
-    shell:
-        "{params.sbotlab} robot-tests-figures {input} --attempts {output.attempts} --sweep {output.sweep} "
-        "--gif-i1 {output.gif_i1} --gif-i2 {output.gif_i2} > {log} 2>&1"
-
-
-ALL_TARGETS += rules.robot_tests_figures.output
+ALL_TARGETS.append(f"{DATA}/robot_tests.nc")

@@ -59,27 +59,4 @@ rule select_merge:
         "--workflow-config {params.config_json} {input.chunks} > {log} 2>&1"
 
 
-rule selection_figure:
-    input:
-        f"{DATA}/selection.nc",
-    output:
-        png=f"{FIGURES}/selection_pool.png",
-        pdf=f"{FIGURES}/selection_pool.pdf",
-    log:
-        f"{LOGS}/selection/figure.log",
-    benchmark:
-        f"{BENCH}/selection/figure.tsv"
-    params:
-        **COMMON,
-    threads: 1
-    conda:
-        conda_env
-    resources:
-        runtime=5,
-        mem_mb=1500,
-    shell:
-        "{params.sbotlab} figure selection {input} --out {output.png} "
-        "--workflow-config {params.config_json} > {log} 2>&1"
-
-
-ALL_TARGETS += [f"{DATA}/selection.nc", *rules.selection_figure.output]
+ALL_TARGETS.append(f"{DATA}/selection.nc")

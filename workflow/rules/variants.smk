@@ -270,26 +270,4 @@ rule variants_summary:
         "--workflow-config {params.config_json} > {log} 2>&1"
 
 
-rule variants_figure:
-    input:
-        f"{DATA}/variants_summary.nc",
-    output:
-        png=f"{FIGURES}/variants_noise.png",
-        pdf=f"{FIGURES}/variants_noise.pdf",
-    log:
-        f"{LOGS}/variants_figure.log",
-    benchmark:
-        f"{BENCH}/variants_figure.tsv"
-    params:
-        **COMMON,
-    threads: 1
-    conda:
-        conda_env
-    resources:
-        runtime=5,
-        mem_mb=1500,
-    shell:
-        "{params.sbotlab} variants-figure {input} --out {output.png} --workflow-config {params.config_json} > {log} 2>&1"
-
-
-ALL_TARGETS += [f"{DATA}/variants_summary.nc", *rules.variants_figure.output]
+ALL_TARGETS.append(f"{DATA}/variants_summary.nc")
