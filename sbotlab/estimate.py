@@ -10,7 +10,7 @@ The estimate multiplies measured unit costs by the work each job does:
   runs them: an engine job (``sbotlab evolve`` of one generation of 10
   genotypes: start-up, JAX, compilation, datasets written), a data job
   (``sbotlab evolution-combine`` on its output) and a figure job
-  (``sbotlab evolution-figures`` on that);
+  (``sbotlab figure sbotlab-evolution-curves`` on that);
 - the execution of one book chapter (a Jupyter kernel running a minimal
   notebook through ``sbotlab.book execute``), measured in a subprocess.
 
@@ -51,7 +51,7 @@ _TINY_EVOLUTION = ["--generations", "1", "--population", "10", "--n-parents", "2
 JOB_SAMPLES = (
     ("engine_job", ["evolve", "--seed", "1", "--out", "run1.nc", "--checkpoint", "ckpt1.nc", *_TINY_EVOLUTION]),
     ("data_job", ["evolution-combine", "run1.nc", "--out", "evolution.nc"]),
-    ("figure_job", ["evolution-figures", "evolution.nc", "--curves", "curves.png", "--table", "table.png"]),
+    ("figure_job", ["figure", "sbotlab-evolution-curves", "evolution.nc", "--out", "curves.png"]),
 )
 NOTEBOOK = """---
 jupytext:
@@ -78,8 +78,7 @@ book.show_figure(fig, "a sample figure")
 # A variant's rule (variant_<rule>) is costed as <rule>.
 ENGINE_RULES = ("evolve", "evolve_runs", "select_chunk", "posteval", "noise_sweep", "noise_breakdown", "phases",
                 "traces", "snapshots", "pool_roles", "robot_tests", "book_engine_speed")
-FIGURE_RULES = ("evolution_figures", "selection_figure", "posteval_figure", "fig3", "trial_gif", "noise_figure",
-                "phases_figures", "variants_figure", "robot_tests_figures")
+FIGURE_RULES = ("figure", "animation")  # workflow/rules/figures.smk: one job per figure ID
 NOTEBOOK_RULES = ("book_notebook", "book")
 # Rules that Snakemake runs itself, in its own process: no job to start.
 LOCAL_RULES = ("all", "workflow_config")

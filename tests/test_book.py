@@ -34,7 +34,7 @@ EXPECTED_FIGURES = {
     "model": 1,  # the geometry
     "evolution": 1,  # fitness curves
     "selection": 1,  # the pool
-    "posteval": 2,  # Fig. 4, heat maps
+    "posteval": 3,  # Fig. 4a, Fig. 4b, heat maps
     "trial": 2,  # Fig. 3 snapshots, the GIF
     "noise": 1,  # Fig. 5
     "dynamics": 4,  # durations, example, activations, symmetry

@@ -28,9 +28,9 @@ def test_a_misspelt_entry_is_an_import_error():
 def test_the_commands_are_the_documented_ones():
     # Removing or renaming a command is a visible change: the workflow's rules call these names.
     assert list(cli.COMMANDS) == [
-        "demo", "evolve", "evolution-combine", "evolution-figures", "select-chunk", "select-merge", "posteval",
-        "snapshots", "noise-sweep", "noise-breakdown", "noise-figure", "traces", "phases", "phases-figures",
-        "robot-tests", "robot-tests-figures", "pool-roles", "variants-summary", "variants-figure", "figure",
+        "demo", "evolve", "evolution-combine", "select-chunk", "select-merge", "posteval",
+        "snapshots", "noise-sweep", "noise-breakdown", "traces", "phases",
+        "robot-tests", "pool-roles", "variants-summary", "figure",
         "book-execute", "book-build", "digest", "estimate",
     ]
 

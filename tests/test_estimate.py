@@ -26,13 +26,13 @@ def test_work_model_counts_the_trials_each_job_runs():
     exhaustive = cfg.merge(paper, {"selection": {"method": "exhaustive"}})
     assert estimate.job_trials("select_chunk", exhaustive, 4, 0.25) == 20_000 / 20 * 36_000
     assert estimate.job_trials("posteval", paper, 4, 1.0) == 36_000
-    assert estimate.job_trials("evolution_figures", paper, 4, 1.0) == 0
+    assert estimate.job_trials("figure", paper, 4, 1.0) == 0
 
 
 def test_projection_adds_jobs_and_spreads_them_over_the_cores():
     unit = {"s_per_trial_step": 1e-7, "mean_trial_steps": 200.0, "engine_job_s": 5.0, "data_job_s": 3.0,
             "figure_job_s": 4.0, "notebook_s": 5.0}
-    jobs = {"all": 1, "evolve": 4, "evolution_combined": 1, "evolution_figures": 1, "book_notebook": 3,
+    jobs = {"all": 1, "evolve": 4, "evolution_combined": 1, "figure": 1, "book_notebook": 3,
             "variant_evolve": 2}
     quick = _config("quick")
     p = estimate.project(quick, jobs, unit, 2, 1, 1.0)
@@ -42,7 +42,7 @@ def test_projection_adds_jobs_and_spreads_them_over_the_cores():
     # A variant's rule costs what the rule it reuses costs.
     assert p["rules"]["variant_evolve"]["seconds_per_job"] == pytest.approx(evolve)
     assert p["rules"]["evolution_combined"]["kind"] == "data_job"
-    assert p["rules"]["evolution_figures"]["seconds_per_job"] == 4.0
+    assert p["rules"]["figure"]["seconds_per_job"] == 4.0
     assert p["rules"]["book_notebook"]["wall_s"] == pytest.approx(7.5)
     assert p["wall_s"] == pytest.approx(2 * evolve + 3.0 + 4.0 + 7.5 + evolve)
     assert p["job_seconds"] == pytest.approx(6 * evolve + 3.0 + 4.0 + 15.0)

@@ -271,8 +271,7 @@ def test_figures_cli_names_a_missing_dataset(tmp_path, capsys):
     from sbotlab import cli
 
     missing = tmp_path / "evolution.nc"
-    assert cli.main(["evolution-figures", str(missing), "--curves", str(tmp_path / "c.png"),
-                     "--table", str(tmp_path / "t.png")]) == 1
+    assert cli.main(["figure", "sbotlab-evolution-curves", str(missing), "--out", str(tmp_path / "c.png")]) == 1
     assert str(missing) in capsys.readouterr().err
 
 

@@ -194,8 +194,8 @@ def test_cli_noise_sweep_and_figure(tmp_path, capsys):
     assert rc == 0 and out.exists()
     ds = contracts.load_noise_sweep(out, required=contracts.NOISE_SWEEP.data_vars)  # levels hold 0: sym0_* too
     assert ds.attrs["seed"] == 3 and ds.attrs["selection_chosen_run"] == 3
-    png = tmp_path / "fig" / "noise_sweep.png"
-    assert cli.main(["noise-figure", str(out), "--out", str(png)]) == 0
+    png = tmp_path / "fig" / "fig5.png"
+    assert cli.main(["figure", "fig5", str(out), "--out", str(png)]) == 0
     assert png.exists() and png.with_suffix(".pdf").exists()
     # a missing selection fails with a message naming the file
     rc = cli.main(["noise-sweep", "--selection", str(tmp_path / "nope.nc"), "--out", str(out), "--levels", "0",
@@ -223,5 +223,5 @@ def test_noise_sweep_outputs(e2e_root):
     # exact symmetry at noise 0 in the sweep itself
     assert ds["sym0_bitwise_identical_fraction"].item() == 1.0
     assert np.all(ds.gripper.sel(condition="symmetric", noise_scale=0.0).values == -1)
-    assert_figure(e2e_root / "figures/test/noise_sweep.png")
-    assert_figure(e2e_root / "figures/test/noise_sweep.pdf")
+    assert_figure(e2e_root / "figures/test/fig5.png")
+    assert_figure(e2e_root / "figures/test/fig5.pdf")

@@ -292,17 +292,18 @@ def test_cli_traces_phases_figures(tmp_path):
     assert cli.main(["phases", str(traces), "--out", str(out)]) == 0
     ds = contracts.load_phases(out)
     assert ds.sizes["trial"] == 8
-    figs = {k: tmp_path / "fig" / f"{k}.png" for k in ("durations", "activation", "example", "symmetry")}
-    argv = ["phases-figures", str(out)] + [a for k, p in figs.items() for a in (f"--{k}", str(p))]
-    assert cli.main(argv) == 0
+    figs = {k: tmp_path / "fig" / f"sbotlab-phases-{k}.png" for k in ("durations", "activation", "example", "symmetry")}
+    for k, png in figs.items():
+        assert cli.main(["figure", png.stem, str(out), "--out", str(png)]) == 0
     assert all(p.exists() and p.with_suffix(".pdf").exists() for p in figs.values())
 
 
 def test_phases_figures_with_successes(tmp_path, analysed):
     from sbotlab.plots import phases as plot
+    from sbotlab.plots.common import save_figure
 
-    for fn in (plot.durations_figure, plot.activation_figure, plot.example_figure, plot.symmetry_figure):
-        written = fn(analysed, tmp_path / f"{fn.__name__}.png")
+    for fn in (plot.plot_durations, plot.plot_activation, plot.plot_example, plot.plot_symmetry):
+        written = save_figure(fn(analysed, {"scale": "test"}), tmp_path / f"{fn.__name__}.png")
         assert written
         for p in written:
             assert_figure(p)

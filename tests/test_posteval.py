@@ -212,11 +212,13 @@ def _text_of(fig):
 def test_fig3_says_when_no_success_was_found():
     from sbotlab.plots import trial
 
-    fig = trial.plot_snapshots(_fake_snapshots(["failure"]), "success")
+    fig = trial.plot_snapshots(_fake_snapshots(["failure"]))
     assert "No successful trial" in _text_of(fig)
-    fig = trial.plot_snapshots(_fake_snapshots(["success", "failure"]), "success")
+    fig = trial.plot_snapshots(_fake_snapshots(["success", "failure"]))
     assert "No successful" not in _text_of(fig) and len(fig.axes) == 5
-    fig = trial.plot_snapshots(_fake_snapshots(["failure"]).isel(trial=slice(0, 0)), "success")
+    fig = trial.plot_snapshots_failure(_fake_snapshots(["success"]))
+    assert "No failed trial" in _text_of(fig)
+    fig = trial.plot_snapshots(_fake_snapshots(["failure"]).isel(trial=slice(0, 0)))
     assert "No successful trial" in _text_of(fig)
 
 
@@ -225,20 +227,21 @@ def test_fig3_names_phases_only_when_detected():
 
     snap = _fake_snapshots(["success"])
     titles = lambda fig: [ax.get_title(loc="left") for ax in fig.axes]
-    assert "(c) role allocation phase" not in " ".join(titles(trial.plot_snapshots(snap, "success")))
+    assert "(c) role allocation phase" not in " ".join(titles(trial.plot_snapshots(snap)))
     snap["phases_detected"] = ("trial", np.array([True]))
-    fig = trial.plot_snapshots(snap, "success")
+    fig = trial.plot_snapshots(snap)
     assert "(c) role allocation phase" in " ".join(titles(fig)) and "detected" in _text_of(fig)
 
 
 def test_gifs_are_written_atomically(tmp_path):
     from sbotlab.plots import trial
+    from sbotlab.plots.common import save_animation
 
     snap = _fake_snapshots(["success", "failure"])
-    path = trial.write_gif(snap, tmp_path / "ok.gif", "success", step_stride=10, fps=2)
+    path = save_animation(trial.animate_trial(snap, "success", step_stride=10, fps=2), tmp_path / "ok.gif")
     with Image.open(path) as im:
         assert im.format == "GIF" and im.n_frames > 3
-    missing = trial.write_gif(_fake_snapshots(["failure"]), tmp_path / "none.gif", "success")
+    missing = save_animation(trial.animate_trial_success(_fake_snapshots(["failure"])), tmp_path / "none.gif")
     with Image.open(missing) as im:
         assert im.n_frames == 1
     assert sorted(p.name for p in tmp_path.iterdir()) == ["none.gif", "ok.gif"]  # no temporary left
@@ -250,18 +253,21 @@ def test_fig4_and_heatmaps_from_hand_made_records(tmp_path):
     ds = synthetic_posteval()
     assert ds["role_ratio"].values[ds["symmetric"].values].max() < 1.0
     assert np.isnan(ds["role_ratio"].values[2])
-    fig = pplots.plot_fig4(ds, {"scale": "test"})
-    assert len(fig.axes) == 2
-    assert "1 undefined" in " ".join(t.get_text() for t in fig.axes[1].texts)
+    fig = pplots.plot_role_ratio(ds, {"scale": "test"})
+    assert len(fig.axes) == 1
+    assert "1 undefined" in " ".join(t.get_text() for t in fig.axes[0].texts)
     assert "fallback" in _text_of(fig)
+    fig = pplots.plot_success_rate(ds, {"scale": "test"})
+    assert len(fig.axes) == 1 and "undefined" not in " ".join(t.get_text() for t in fig.axes[0].texts)
     fig = pplots.plot_heatmaps(ds)
     assert "n/a" in [t.get_text() for t in fig.axes[0].texts + fig.axes[1].texts]
-    # the registered figure command writes PNG + PDF from a dataset file
+    # the figure command writes PNG + PDF from a dataset file
     io.write_dataset(ds, tmp_path / "posteval.nc")
-    written = figures.make_figure("fig4", [tmp_path / "posteval.nc"], tmp_path / "fig4.png")
-    assert sorted(p.suffix for p in written) == [".pdf", ".png"]
-    for p in written:
-        assert_figure(p)
+    for figure_id in ("fig4a", "fig4b"):
+        written = figures.make_figure(figure_id, [tmp_path / "posteval.nc"], tmp_path / f"{figure_id}.png")
+        assert sorted(p.suffix for p in written) == [".pdf", ".png"]
+        for p in written:
+            assert_figure(p)
 
 
 def test_fig4_with_no_success_at_all():
@@ -269,29 +275,8 @@ def test_fig4_with_no_success_at_all():
 
     ds = synthetic_posteval(no_success=range(36))
     assert np.all(np.isnan(ds["role_ratio"].values))
-    fig = pplots.plot_fig4(ds)
-    assert "undefined:\nno success" in " ".join(t.get_text() for t in fig.axes[1].texts)
-
-
-def test_figure_command_errors(tmp_path, capsys):
-    bad = tmp_path / "posteval.nc"
-    assert main(["figure", "fig4", str(bad), "--out", str(tmp_path / "f.png")]) == 1
-    assert str(bad) in capsys.readouterr().err
-    with pytest.raises(SystemExit) as exc:
-        main(["figure", "no-such-figure", str(bad), "--out", str(tmp_path / "f.png")])
-    assert exc.value.code == 2
-
-
-def test_register_figure_for_other_stages(tmp_path):
-    calls = []
-    figures.register_figure("test-dummy", lambda inputs, out, config: calls.append((inputs, out)) or [], n_inputs=2)
-    try:
-        assert main(["figure", "test-dummy", "a.nc", "b.nc", "--out", str(tmp_path / "x.png")]) == 0
-        assert calls == [(["a.nc", "b.nc"], tmp_path / "x.png")]
-        with pytest.raises(SystemExit):
-            main(["figure", "test-dummy", "a.nc", "--out", str(tmp_path / "x.png")])
-    finally:
-        figures.FIGURES.pop("test-dummy", None)
+    fig = pplots.plot_role_ratio(ds)
+    assert "undefined:\nno success" in " ".join(t.get_text() for t in fig.axes[0].texts)
 
 
 @pytest.mark.slow
@@ -316,9 +301,9 @@ def test_posteval_outputs_e2e(e2e_root):
     assert snap.sizes["trial"] == len(kept) >= 1
     np.testing.assert_array_equal(snap["gripper"].values >= 0, np.array(kept) == "success")
     fig_dir = e2e_root / "figures/test"
-    for name in ("fig4_posteval", "posteval_heatmaps", "fig3_snapshots"):
+    for name in ("fig4a", "fig4b", "sbotlab-posteval-heatmaps", "fig3", "sbotlab-snapshots-failure"):
         for ext in ("png", "pdf"):
             assert_figure(fig_dir / f"{name}.{ext}")
     for example in ("success", "failure"):
-        with Image.open(fig_dir / f"trial_{example}.gif") as im:
+        with Image.open(fig_dir / f"sbotlab-trial-{example}.gif") as im:
             assert im.format == "GIF"

@@ -142,19 +142,16 @@ def test_broken_workflow_config_is_a_message(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("command", ["noise-figure", "evolution-figures", "phases-figures"])
-def test_figures_into_a_folder_that_cannot_be_made(e2e_root, tmp_path, command):
+@pytest.mark.parametrize("figure_id", ["fig5", "sbotlab-evolution-curves", "sbotlab-phases-durations",
+                                       "sbotlab-trial-success"])
+def test_figures_into_a_folder_that_cannot_be_made(e2e_root, tmp_path, figure_id):
+    from sbotlab import figures
+
     blocker = tmp_path / "a-file"
     blocker.write_text("not a folder")
-    where = blocker / "figs"
-    data = e2e_root / "data/test"
-    args = {
-        "noise-figure": [data / "noise_sweep.nc", "--out", where / "n.png"],
-        "evolution-figures": [data / "evolution.nc", "--curves", where / "c.png", "--table", where / "t.png"],
-        "phases-figures": [data / "phases.nc", "--durations", where / "d.png", "--activation", where / "a.png",
-                           "--example", where / "e.png", "--symmetry", where / "s.png"],
-    }[command]
-    status, text = _sbotlab(command, *args)
+    out = blocker / "figs" / figures.output_files(figure_id)[0]
+    status, text = _sbotlab("figure", figure_id, *figures.dataset_paths(figure_id, e2e_root / "data/test"),
+                            "--out", out)
     _one_line_error(status, text, blocker)
 
 

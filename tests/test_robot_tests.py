@@ -193,9 +193,9 @@ def test_stage_writes_the_dataset_and_the_chapter_shows_it(e2e_root):
     assert np.isfinite(ds.time_to_connection.values[success]).all()
     assert np.isnan(ds.time_to_connection.values[~success]).all()
     assert (ds.end_step.values <= cfg["time_cap"]).all()
-    for f in ("robot_tests_attempts.png", "robot_tests_sweep.png", "robot_tests_attempts.pdf"):
+    for f in ("sbotlab-robot-tests-attempts.png", "sbotlab-robot-tests-sweep.png", "sbotlab-robot-tests-attempts.pdf"):
         assert_figure(e2e_root / "figures/test" / f)
-    for f in ("robot_tests_recovery_I1.gif", "robot_tests_recovery_I2.gif"):
+    for f in ("sbotlab-robot-tests-recovery-i1.gif", "sbotlab-robot-tests-recovery-i2.gif"):
         assert (e2e_root / "figures/test" / f).read_bytes()[:6] in (b"GIF89a", b"GIF87a")
     # the chapter's simulated Table 1 holds the dataset's counts
     page = (e2e_root / "book/_build/test/html/robot_tests.html").read_text()

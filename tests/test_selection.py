@@ -197,4 +197,4 @@ def test_selection_outputs_e2e(e2e_root):
         assert (e2e_root / f"data/test/selection/chunk{k}.nc").exists()
         assert (e2e_root / f"benchmarks/test/selection/chunk{k}.tsv").exists()
     for ext in ("png", "pdf"):
-        assert_figure(e2e_root / f"figures/test/selection_pool.{ext}")
+        assert_figure(e2e_root / f"figures/test/sbotlab-selection-pool.{ext}")

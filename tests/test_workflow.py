@@ -74,7 +74,7 @@ def test_evolution_stage_outputs(e2e_root):
         assert name in evo
     cfg = io.dataset_config(evo)
     assert cfg["scale"] == "test" and cfg["evolution"]["generations"] == 6
-    for fig in ("evolution_curves", "run_table"):
+    for fig in ("sbotlab-evolution-curves", "sbotlab-run-table"):
         for ext in ("png", "pdf"):
             assert_figure(e2e_root / f"figures/test/{fig}.{ext}")
     log = (e2e_root / "logs/test/evolve/run1.log").read_text()

@@ -1,0 +1,160 @@
+"""The figure table (sbotlab.figures.FIGURES): the plotting convention, the IDs as file names, the README's
+figure map, the ``sbotlab figure`` command, and the files the workflow writes."""
+from __future__ import annotations
+
+import inspect
+import re
+
+import matplotlib.pyplot as plt
+import pytest
+from matplotlib.figure import Figure
+from PIL import Image
+
+from conftest import REPO, assert_figure
+from sbotlab import cli, figures, io
+from sbotlab.plots.common import Animation
+
+# Coordinates a fixture needs beyond Contract.build's fill-ins: the labels the plots select by.
+FIXTURE_VALUES = {
+    "snapshots": {"example": ["success", "failure"]},
+    "phases": {"role": ["gripper", "grippee"], "group": ["asymmetric", "symmetric", "all"],
+               "outcome": ["success", "failure"]},
+    "robot_tests": {"example": ["I1", "I2"]},
+    "variants_summary": {"component": ["motor", "sensor", "initial"]},
+}
+
+
+def fixture(contract):
+    """A small dataset that meets ``contract`` (two robots in the plane, three of everything else)."""
+    return contract.build(sizes={"robot": 2, "xy": 2}, other_sizes=3, **FIXTURE_VALUES.get(contract.name, {}))
+
+
+@pytest.mark.parametrize("figure_id", list(figures.FIGURES))
+def test_every_figure_follows_the_convention(figure_id):
+    spec = figures.FIGURES[figure_id]
+    fn = cli.resolve(spec.plot)
+    prefix = "animate_" if spec.is_animation else "plot_"
+    assert fn.__name__.startswith(prefix), f"{figure_id}: {spec.plot} is not a {prefix}* function"
+    params = list(inspect.signature(fn).parameters)
+    assert len(params) == len(spec.datasets) + 1 and params[-1] == "config", f"{figure_id}: {params}"
+    drawn = figures.draw(figure_id, [fixture(c) for c in spec.datasets], {"scale": "test"})
+    try:
+        assert isinstance(drawn, Animation if spec.is_animation else Figure), f"{figure_id} drew {type(drawn)}"
+        if spec.is_animation:
+            assert isinstance(drawn.figure, Figure) and len(drawn.frames) >= 1
+    finally:
+        plt.close("all")
+
+
+def test_ids_are_the_file_names():
+    for figure_id, spec in figures.FIGURES.items():
+        assert re.fullmatch(r"fig\d+[a-z]?|sbotlab-[a-z0-9]+(-[a-z0-9]+)*", figure_id), figure_id
+        # paper IDs for the paper's figures; sbotlab-<name> for the Table 1 comparison and our own
+        assert figure_id.startswith("fig") == spec.paper.startswith("Fig."), figure_id
+        assert {f.rsplit(".", 1)[0] for f in figures.output_files(figure_id)} == {figure_id}
+        assert spec.help and spec.datasets
+    assert figures.output_files("fig4a") == ["fig4a.png", "fig4a.pdf"]
+    assert figures.output_files("sbotlab-trial-success") == ["sbotlab-trial-success.gif"]
+    assert figures.dataset_paths("sbotlab-variants-noise", "data/test") == ["data/test/variants_summary.nc"]
+    assert set(figures.ids(animations=True)) | set(figures.ids(animations=False)) == set(figures.FIGURES)
+    with pytest.raises(KeyError, match="fig4a"):
+        figures.spec("fig4")
+
+
+def _readme_map() -> list[list[str]]:
+    """The rows of the README's figure map, as lists of cells (backticks removed)."""
+    text = (REPO / "README.md").read_text()
+    section = text.split("## Figure map", 1)[1].split("\n## ", 1)[0]
+    lines = [ln for ln in section.splitlines() if ln.startswith("|")]
+    header = [c.strip() for c in lines[0].strip("|").split("|")]
+    assert header == ["paper", "ID", "dataset", "analysis", "plot function", "rule", "output"], header
+    return [[c.strip().replace("`", "") for c in ln.strip().strip("|").split("|")] for ln in lines[2:]]
+
+
+def test_readme_figure_map_is_the_table():
+    rows = _readme_map()
+    mapped = {row[1]: row for row in rows if row[1] != "-"}
+    assert len(mapped) == len([r for r in rows if r[1] != "-"]), "an ID appears twice in the README's figure map"
+    assert list(mapped) == list(figures.FIGURES), "the README's figure map and sbotlab.figures.FIGURES differ"
+    for figure_id, (paper, _, dataset, analysis, plot, rule, output) in mapped.items():
+        spec = figures.FIGURES[figure_id]
+        assert paper == (spec.paper or "-"), figure_id
+        assert dataset == ", ".join(c.path for c in spec.datasets), figure_id
+        assert plot == spec.plot.replace(":", "."), figure_id
+        assert rule == ("animation" if spec.is_animation else "figure"), figure_id
+        assert output == ", ".join(figures.output_files(figure_id)), figure_id
+        module, _, name = analysis.rpartition(".")
+        assert callable(cli.resolve(f"{module}:{name}")), f"{figure_id}: {analysis}"
+    for row in rows:  # figures drawn only in the book: their function exists
+        if row[1] == "-":
+            module, _, name = row[4].rpartition(".")
+            assert callable(cli.resolve(f"{module}:{name}")), row
+
+
+def test_readme_covers_every_paper_figure_and_table():
+    papers = {p.strip() for row in _readme_map() for p in row[0].split(",")}
+    assert {"Fig. 3", "Fig. 4a", "Fig. 4b", "Fig. 5", "Table 1"} <= papers
+
+
+def test_figure_list_names_every_id_with_its_datasets(capsys):
+    assert cli.main(["figure", "list"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [ln.split(":")[0] for ln in lines] == list(figures.FIGURES)
+    assert "fig4b: posteval.nc: " in "\n".join(lines)
+
+
+def test_figure_command_writes_png_pdf_and_gif(tmp_path, capsys):
+    from sbotlab import contracts
+
+    sweep = io.write_dataset(fixture(contracts.NOISE_SWEEP), tmp_path / "noise_sweep.nc")
+    assert cli.main(["figure", "fig5", str(sweep), "--out", str(tmp_path / "out" / "fig5.png")]) == 0
+    for ext in ("png", "pdf"):
+        assert_figure(tmp_path / "out" / f"fig5.{ext}")
+    snap = io.write_dataset(fixture(contracts.SNAPSHOTS), tmp_path / "snapshots.nc")
+    gif = tmp_path / "out" / "sbotlab-trial-success.gif"
+    assert cli.main(["figure", "sbotlab-trial-success", str(snap), "--out", str(gif)]) == 0
+    with Image.open(gif) as im:
+        assert im.format == "GIF"
+    assert "wrote" in capsys.readouterr().out
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [
+        "fig5.pdf", "fig5.png", "sbotlab-trial-success.gif"]  # no temporary file left
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["figure", "fig4", "p.nc", "--out", "f.png"], "unknown figure 'fig4'"),
+    (["figure", "fig4a", "p.nc", "q.nc", "--out", "f.png"], "takes 1 dataset(s) (posteval.nc), got 2"),
+    (["figure", "fig4a", "p.nc", "--out", "f.gif"], "--out must end in .png"),
+    (["figure", "sbotlab-trial-success", "s.nc", "--out", "f.png"], "--out must end in .gif"),
+    (["figure", "fig4a", "--out", "f.png"], "give the input dataset(s) and --out"),
+])
+def test_figure_command_usage_errors(tmp_path, capsys, monkeypatch, argv, message):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as exc:
+        cli.main(argv)
+    assert exc.value.code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_figure_command_names_a_missing_or_wrong_dataset(tmp_path, capsys):
+    from sbotlab import contracts
+
+    missing = tmp_path / "posteval.nc"
+    assert cli.main(["figure", "fig4a", str(missing), "--out", str(tmp_path / "f.png")]) == 1
+    assert str(missing) in capsys.readouterr().err
+    wrong = io.write_dataset(fixture(contracts.SELECTION), tmp_path / "selection.nc")
+    assert cli.main(["figure", "fig4a", str(wrong), "--out", str(tmp_path / "f.png")]) == 1
+    err = capsys.readouterr().err
+    assert str(wrong) in err and "posteval" in err
+    assert not list(tmp_path.glob("f.*"))
+
+
+@pytest.mark.slow
+def test_the_workflow_writes_one_file_set_per_id(e2e_root):
+    """The test-scale build's figures/ holds exactly the table's files: each ID is a file stem there."""
+    written = {p.name for p in (e2e_root / "figures" / "test").iterdir() if not p.name.startswith(".")}
+    expected = {name for figure_id in figures.FIGURES for name in figures.output_files(figure_id)}
+    assert written == expected
+    for figure_id in figures.FIGURES:
+        log = e2e_root / "logs" / "test" / "figures" / f"{figure_id}.log"
+        bench = e2e_root / "benchmarks" / "test" / "figures" / f"{figure_id}.tsv"
+        assert log.exists() and bench.exists(), figure_id
