@@ -328,4 +328,4 @@ def test_phases_outputs(e2e_root):
     assert int(ds.n_trials.sel(group="all")) == cfg["trials"]
     assert int(ds.n_success.sel(group="all")) == int((tr.gripper >= 0).sum())
     for name in ("durations", "activation", "example", "symmetry"):
-        assert_figure(e2e_root / f"figures/test/phases_{name}.png")
+        assert_figure(e2e_root / f"figures/test/sbotlab-phases-{name}.png")
