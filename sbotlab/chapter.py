@@ -10,7 +10,6 @@ from __future__ import annotations
 import html
 import json
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -268,25 +267,6 @@ def show_figure(fig, caption: str, scale_line: str = "") -> None:
     fig.savefig(buf, format="png", dpi=110, bbox_inches="tight", metadata=png_metadata(fig))
     plt.close(fig)
     display(Image(data=buf.getvalue(), format="png"))
-    text = f"**Figure.** {caption.strip()}"
-    if scale_line:
-        text += f" *({scale_line})*"
-    display(Markdown(text))
-
-
-def show_saved(plot_fn, *args, caption: str, scale_line: str = "", **kwargs) -> None:
-    """Call a plotting function that saves its figure (``plot_fn(*args, path_png)``) and display the PNG.
-
-    For the workflow's figure functions that write ``figures/<scale>/`` files
-    themselves: the book calls the same function on a temporary path.
-    """
-    from IPython.display import Image, Markdown, display
-
-    with tempfile.TemporaryDirectory() as tmp:
-        png = Path(tmp) / "figure.png"
-        plot_fn(*args, png, **kwargs)
-        data = png.read_bytes()
-    display(Image(data=data, format="png"))
     text = f"**Figure.** {caption.strip()}"
     if scale_line:
         text += f" *({scale_line})*"

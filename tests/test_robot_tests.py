@@ -201,9 +201,9 @@ def test_stage_writes_the_dataset_and_the_chapter_shows_it(e2e_root):
     assert np.isfinite(ds.time_to_connection.values[success]).all()
     assert np.isnan(ds.time_to_connection.values[~success]).all()
     assert (ds.end_step.values <= cfg["time_cap"]).all()
-    for f in ("robot_tests_attempts.png", "robot_tests_sweep.png", "robot_tests_attempts.pdf"):
+    for f in ("sbotlab-robot-tests-attempts.png", "sbotlab-robot-tests-sweep.png", "sbotlab-robot-tests-attempts.pdf"):
         assert_figure(e2e_root / "figures/test" / f)
-    for f in ("robot_tests_recovery_I1.gif", "robot_tests_recovery_I2.gif"):
+    for f in ("sbotlab-robot-tests-recovery-i1.gif", "sbotlab-robot-tests-recovery-i2.gif"):
         assert (e2e_root / "figures/test" / f).read_bytes()[:6] in (b"GIF89a", b"GIF87a")
     # conditions that start alike run the same trials: the sweep's nominal end is sim-G30, and
     # its strength 1 is the red profile of sim-R30, trial for trial

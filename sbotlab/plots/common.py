@@ -1,8 +1,12 @@
-"""Common plotting helpers: style, colour-blind-safe palette, atomic PNG + PDF output."""
+"""Common plotting helpers: style, colour-blind-safe palette, atomic PNG + PDF and GIF output."""
 from __future__ import annotations
 
 import io as _io
+import os
+import tempfile
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable, Sequence
 
 import matplotlib
 
@@ -78,6 +82,53 @@ def save_figure(fig, path_png, formats=("png", "pdf"), dpi=150):
         written.append(io.write_bytes_atomic(buf.getvalue(), base.with_suffix("." + fmt)))
     plt.close(fig)
     return written
+
+
+@dataclass
+class Animation:
+    """What an ``animate_*(dataset, config)`` function returns: a figure, the frames and how to draw one."""
+
+    figure: object  # matplotlib Figure
+    draw: Callable  # draw(frame): redraws the figure for one entry of ``frames``
+    frames: Sequence
+    fps: int = 8
+
+
+def save_animation(anim: Animation, path, dpi=72) -> Path:
+    """Write ``anim`` to ``path`` as a looping GIF, atomically; closes its figure.  Returns the path.
+
+    Each run of equal frames is drawn once and its image repeated (matplotlib's
+    FuncAnimation with PillowWriter draws every frame twice, repeats included);
+    the file is saved as PillowWriter saves it: one duration per frame, looping.
+    """
+    from PIL import Image
+
+    path = Path(path)
+    fig = anim.figure
+    try:
+        fig.set_dpi(dpi)
+        images, last = [], object()
+        for frame in anim.frames:
+            if frame != last:
+                anim.draw(frame)
+                fig.canvas.draw()
+                size = fig.canvas.get_width_height(physical=True)
+                image = Image.frombuffer("RGBA", size, bytes(fig.canvas.buffer_rgba()), "raw", "RGBA", 0, 1)
+                last = frame
+            images.append(image)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".tmp.gif", dir=path.parent)
+        os.close(fd)
+        tmp = Path(tmp)
+        try:
+            images[0].save(tmp, save_all=True, append_images=images[1:], duration=int(1000 / anim.fps), loop=0)
+            io.commit_atomic(tmp, path)
+        except BaseException:
+            tmp.unlink(missing_ok=True)
+            raise
+    finally:
+        plt.close(fig)
+    return path
 
 
 # Whether figures draw their scale line themselves.  The workflow's figure files
