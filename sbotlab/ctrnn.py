@@ -94,37 +94,76 @@ def sigmoid(x):
     return 1.0 / (1.0 + jnp.exp(-x))
 
 
-def _matvec(x, w):
+class TargetMajor(NamedTuple):
+    """Params with each weight matrix stored target-major: ``w_in[i, j]`` is the weight j -> i.
+
+    The same numbers in another memory order, for the engine's inner loop:
+    with the batch axis last, the weights into one neuron then lie next to
+    each other instead of one (10 x batch)-float row apart, which measured
+    faster on the CPU.  ``step`` gives bitwise the same results with either form.
+    """
+
+    w_in: jnp.ndarray  # (10, 11, *B)
+    w_rec: jnp.ndarray  # (10, 10, *B)
+    w_out: jnp.ndarray  # (3, 10, *B)
+    tau: jnp.ndarray
+    bias: jnp.ndarray
+    out_bias: jnp.ndarray
+
+
+def target_major(params: Params) -> TargetMajor:
+    """``params`` (weights source-major, batch axes trailing) with the weights target-major."""
+    return TargetMajor(*(jnp.swapaxes(w, 0, 1) for w in params[:3]), *params[3:])
+
+
+def _matvec(x, w, target_major_weights=False):
     """sum_j x[..., j, *B] w[j, i, *B] -> (..., i, *B), batch axes *B trailing.
 
-    Unrolled multiply-adds rather than a dot: every robot and every output
-    goes through the same arithmetic in the same order, which keeps the two
-    robots bitwise symmetric, and with the batch as the last (contiguous)
-    axis XLA vectorises it about 3x faster than a batched dot.
+    ``w`` is w[j, i] or, with ``target_major_weights``, w[i, j]; the sum is
+    the same, term for term.  Unrolled multiply-adds rather than a dot: every
+    robot and every output goes through the same arithmetic in the same
+    order, which keeps the two robots bitwise symmetric, and with the batch
+    as the last (contiguous) axis XLA vectorises it about 3x faster than a
+    batched dot.
     """
     n_batch = w.ndim - 2
     axis = x.ndim - n_batch - 1
+    source = 1 if target_major_weights else 0
     acc = None
-    for j in range(w.shape[0]):
-        # A static slice: jnp.take would add a (never taken) out-of-bounds NaN select per element.
-        term = jax.lax.index_in_dim(x, j, axis, keepdims=True) * w[j]
+    for j in range(w.shape[source]):
+        # Static slices: jnp.take would add a (never taken) out-of-bounds NaN select per element.
+        term = jax.lax.index_in_dim(x, j, axis, keepdims=True) * jax.lax.index_in_dim(w, j, source, keepdims=False)
         acc = term if acc is None else acc + term
     return acc
 
 
-def step(params: Params, y, inputs, dt: float = DT):
+def firing(params: Params | TargetMajor, y):
+    """Z(y_j + bias_j): the hidden neurons' firing rates, shaped like y."""
+    return sigmoid(y + params.bias)
+
+
+def step(params: Params | TargetMajor, y, inputs, dt: float = DT, firing_now=None):
     """One Euler step of eq. (1).
 
     Returns (y_next, outputs), outputs = Z(sum_j w_out[j, i] Z(y_next_j + bias_j) + out_bias_i).
 
+    ``firing_now``, if given, must be ``firing(params, y)``: a loop that
+    carries it from step to step computes the firing rates once per step
+    instead of twice (the values are bitwise the same).  Then the result is
+    (y_next, outputs, firing(params, y_next)).
+
     Shapes: y (..., 10, *B), inputs (..., 11, *B) with params fields (11, 10, *B)
     etc.; leading axes (the robot axis) broadcast against the parameters.
     """
-    firing = sigmoid(y + params.bias)
-    dydt = (-y + _matvec(inputs, params.w_in) + _matvec(firing, params.w_rec)) / params.tau
+    tm = isinstance(params, TargetMajor)
+    carried = firing_now is not None
+    if not carried:
+        firing_now = firing(params, y)
+    dydt = (-y + _matvec(inputs, params.w_in, tm) + _matvec(firing_now, params.w_rec, tm)) / params.tau
     y_next = y + dt * dydt
-    outputs = sigmoid(_matvec(sigmoid(y_next + params.bias), params.w_out) + params.out_bias)
-    return y_next, outputs
+    firing_next = firing(params, y_next)
+    outputs = sigmoid(_matvec(firing_next, params.w_out, tm) + params.out_bias)
+    return (y_next, outputs, firing_next) if carried else (y_next, outputs)
 
 
 def tau_to_gene(tau):

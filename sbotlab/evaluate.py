@@ -188,10 +188,10 @@ _RESULT_STATE = ("pos", "t", "n_collisions", "n_contacts", "gripper", "gs_steps"
 @jax.jit
 def _run_rows(nets, row_genotype, alpha, beta, distance, keys, w):
     """Run a batch of trials to their end; the batch axis is last everywhere."""
-    net = jax.tree.map(lambda p: jnp.take(p, row_genotype, axis=-1), nets)
+    net = jax.tree.map(lambda p: jnp.take(p, row_genotype, axis=-1), ctrnn.target_major(nets))
     params = world.Params(net=net, world=w)
     reset_keys, run_keys = _split_keys(keys)
-    state = world.reset(params, reset_keys, alpha, beta, distance)
+    state = world.with_firing(params, world.reset(params, reset_keys, alpha, beta, distance))
 
     def body(carry):
         s, t = carry
@@ -265,6 +265,7 @@ def _advance_blocks(nets, row_genotype, state, run_keys, w, n_steps, n_blocks):
     (N_BLOCKS, BLOCK, 2).  One compiled program serves every batch size.
     Returns (state, d_rr, steps run per block).
     """
+    nets = ctrnn.target_major(nets)  # once per call, outside the loops
 
     def one_block(b, carry):
         full, steps = carry
@@ -279,7 +280,9 @@ def _advance_blocks(nets, row_genotype, state, run_keys, w, n_steps, n_blocks):
             new, _ = world.step(params, s, keys)
             return new._replace(**{k: jnp.where(s.done, getattr(s, k), getattr(new, k)) for k in _RESULT_STATE}), i + 1
 
+        s0 = world.with_firing(params, s0)
         s1, i = jax.lax.while_loop(lambda c: (c[1] < n_steps) & ~jnp.all(c[0].done), body, (s0, jnp.int32(0)))
+        s1 = s1._replace(firing=None)
         full = jax.tree.map(lambda x, y: jax.lax.dynamic_update_index_in_dim(x, y, b, axis=x.ndim - 2), full, s1)
         return full, steps.at[b].set(i)
 

@@ -77,6 +77,9 @@ class State(NamedTuple):
     gs_steps: jnp.ndarray  # sum over t of K(t)
     gripper: jnp.ndarray  # -1 none, 0 L, 1 R
     done: jnp.ndarray
+    # (2, 10, *B) firing rates Z(y + bias) that a loop carries from step to
+    # step (see with_firing); None: each step computes them from y.
+    firing: jnp.ndarray | None = None
 
 
 class StepInfo(NamedTuple):
@@ -179,6 +182,15 @@ def reset(params: Params, key, alpha, beta, distance) -> State:
     )
 
 
+def with_firing(params: Params, state: State) -> State:
+    """``state`` carrying its network's firing rates, so that each step computes them once, not twice.
+
+    Bitwise the same trial; a loop sets this once before it and
+    ``state._replace(firing=None)`` drops it after.
+    """
+    return state._replace(firing=ctrnn.firing(params.net, state.y))
+
+
 def quantise(x, levels):
     """``x`` in [0, 1] rounded to ``levels`` equal steps; unchanged when ``levels`` is 0."""
     n = jnp.maximum(levels, 1.0)
@@ -268,7 +280,9 @@ def step(params: Params, state: State, key):
     # The barriers below do not stop XLA's CPU fusion from recomputing a value
     # in each consumer (materialise does); they are kept because removing
     # them moves kernel boundaries, which can change how results round.
-    y, outputs = jax.lax.optimization_barrier(ctrnn.step(params.net, state.y, inputs, w.dt))
+    network = jax.lax.optimization_barrier(ctrnn.step(params.net, state.y, inputs, w.dt, state.firing))
+    y, outputs = network[:2]
+    firing = None if state.firing is None else network[2]
 
     motor = motor_commands(w, outputs[:, :2], noise[:, 2:4])
     closing = outputs[:, 2] > 0.75
@@ -322,6 +336,7 @@ def step(params: Params, state: State, key):
         gs_steps=state.gs_steps + jnp.any(gs, axis=0).astype(jnp.int32),
         gripper=gripper,
         done=done,
+        firing=firing,
     )
     return new_state, StepInfo(inputs=inputs, outputs=outputs, collision=penalised, contact=contact)
 
