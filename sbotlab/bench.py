@@ -252,13 +252,15 @@ def profile_parts(rows: int = 4096, steps: int = paper.MAX_STEPS, repeats: int =
     from . import sensors, world
 
     rng = np.random.default_rng(seed)
-    # One network per row, batch axis last, as the evaluator gathers them.
-    net = ctrnn.decode(jnp.asarray(rng.uniform(-ctrnn.GENE_RANGE, ctrnn.GENE_RANGE, (rows, ctrnn.GENOTYPE_LENGTH))))
+    # One network per row, batch axis last, weights target-major and firing
+    # rates carried, as the evaluator runs them.
+    net = ctrnn.target_major(
+        ctrnn.decode(jnp.asarray(rng.uniform(-ctrnn.GENE_RANGE, ctrnn.GENE_RANGE, (rows, ctrnn.GENOTYPE_LENGTH)))))
     w = jax.tree.map(lambda x: jnp.asarray(x, jnp.float32), evaluate.world_params(max_steps=10**6))
     params = world.Params(net=net, world=w)
     keys = jax.random.key_data(jax.random.split(jax.random.key(seed), rows))
     alpha = jnp.asarray(rng.uniform(0, 2 * np.pi, rows), jnp.float32)
-    state = world.reset(params, keys, alpha, alpha[::-1], jnp.full(rows, 27.0, jnp.float32))
+    state = world.with_firing(params, world.reset(params, keys, alpha, alpha[::-1], jnp.full(rows, 27.0, jnp.float32)))
     real_relative = sensors.relative
 
     def fixed_view(pos, head):
@@ -269,7 +271,7 @@ def profile_parts(rows: int = 4096, steps: int = paper.MAX_STEPS, repeats: int =
         "whole step": {},
         "noise (Threefry draw)": {"uniform_noise": lambda key, shape, counter=0: jnp.zeros(tuple(shape) + (rows,))},
         "camera (8 sectors)": {"camera": lambda d, b, *a: jnp.zeros((2, sensors.N_SECTORS, rows))},
-        "network (CTRNN step)": {"ctrnn_step": lambda p, y, inputs, dt: (y, inputs[:, :3])},
+        "network (CTRNN step)": {"ctrnn_step": lambda p, y, inputs, dt, firing: (y, inputs[:, :3], firing)},
         "relative geometry (x2, atan2)": {"relative": fixed_view},
     }
     out = {}

@@ -243,7 +243,9 @@ RESULT_FIELDS = ("d_rr", "n_collisions", "n_contacts", "gripper", "end_step", "g
 # full batch gives (tests/test_early_exit.py).
 
 SEGMENT_STEPS = 25
-BLOCK = 256  # rows per block: a multiple of PAD_MULTIPLE
+# Rows per block, a multiple of PAD_MULTIPLE.  128 measured faster than 256
+# (a block's step then keeps its intermediates in the core's L1 and L2 caches).
+BLOCK = 128
 N_BLOCKS = MAX_CHUNK // BLOCK
 
 
@@ -331,42 +333,45 @@ def _run_early_exit(nets, row_g, cols, w_tree, segment_steps: int, counter: Exec
 
     next_row = 0  # rows next_row.. have not started
     rows = np.zeros(0, np.int64)  # pool indices of the working batch's live rows
-    state = None  # the live rows' state (NumPy, batch axis last)
-    n_steps = jnp.int32(segment_steps)
+    last, keep = None, None  # the last segment's output state, and which of its rows still run
+    n_steps = np.int32(segment_steps)
     while True:
         # Refill: the live rows first, then rows that have not started.
         take = np.arange(next_row, min(n, next_row + MAX_CHUNK - len(rows)))
         next_row += len(take)
         live = np.concatenate([rows, take])
-        if len(live) == 0:
+        m = len(live)
+        if m == 0:
             break
-        if state is None:
-            batch = jax.tree.map(lambda p: p[..., take], pool)
-        else:
-            batch = jax.tree.map(lambda b, p: np.concatenate([b, p[..., take]], axis=-1), state, pool)
-        # Pad to the whole working batch by repeating the last live row; only
-        # the blocks holding live rows run.
-        n_blocks = -(-len(live) // BLOCK)
-        slot = _pad(np.arange(len(live)), MAX_CHUNK)
-        batch = jax.tree.map(lambda x: _blocked(x[..., slot]), batch)
-        index = live[slot]
+
+        def working(p, x):
+            # One copy into the working batch, padded by repeating the last
+            # live row; np.take is about twice as fast as fancy indexing here.
+            b = np.empty(p.shape[:-1] + (MAX_CHUNK,), p.dtype)
+            if len(rows):
+                np.take(x, keep, axis=-1, out=b[..., :len(rows)])
+            np.take(p, take, axis=-1, out=b[..., len(rows):m])
+            b[..., m:] = b[..., m - 1:m]
+            return _blocked(b)
+
+        batch = jax.tree.map(working, pool, pool if last is None else last)
+        # Only the blocks holding live rows run.
+        index = _pad(live, MAX_CHUNK)
         new, d_rr, steps = _advance_blocks(nets, _blocked(row_g[index]), batch,
                                            pool_keys[index].reshape(N_BLOCKS, BLOCK, 2), w_tree, n_steps,
-                                           jnp.int32(n_blocks))
-        m = len(live)
-        new = jax.tree.map(lambda x: np.asarray(x).reshape(x.shape[:-2] + (MAX_CHUNK,))[..., :m], new)
+                                           np.int32(-(-m // BLOCK)))
+        last = jax.tree.map(lambda x: np.asarray(x).reshape(x.shape[:-2] + (MAX_CHUNK,))[..., :m], new)
         d_rr = np.asarray(d_rr).reshape(MAX_CHUNK)[:m]
         if counter is not None:
             counter.add(BLOCK, int(np.asarray(steps).sum()))
-        done = new.done
+        done = last.done
         fin = live[done]
         out["d_rr"][fin] = d_rr[done]
         for name, field in (("n_collisions", "n_collisions"), ("n_contacts", "n_contacts"),
                             ("gripper", "gripper"), ("end_step", "t"), ("gs_steps", "gs_steps")):
-            out[name][fin] = getattr(new, field)[done]
+            out[name][fin] = getattr(last, field)[done]
         keep = np.flatnonzero(~done)
         rows = live[keep]
-        state = jax.tree.map(lambda x: x[..., keep], new)
     return out
 
 
