@@ -233,10 +233,11 @@ def main(argv=None) -> int:
 # ----------------------------------------------------------- per-part profile
 
 
-def profile_parts(rows: int = 4096, steps: int = paper.MAX_STEPS, repeats: int = 3, seed: int = 0) -> dict:
+def profile_parts(rows: int | None = None, steps: int = 4 * paper.MAX_STEPS, repeats: int = 3, seed: int = 0) -> dict:
     """Marginal ns per trial-step of each part of world.step, by ablation (CPU time).
 
-    The whole step runs ``steps`` times on ``rows`` trials; then again with
+    The whole step runs ``steps`` times on ``rows`` trials (by default the
+    engine's block, ``evaluate.BLOCK`` rows, in the engine's loop form); then again with
     one part replaced by a stand-in of no cost (the noise by zeros, the
     camera by zeros, the network by its inputs, the relative geometry by a
     fixed view).  The difference is what that part costs inside the fused
@@ -251,6 +252,7 @@ def profile_parts(rows: int = 4096, steps: int = paper.MAX_STEPS, repeats: int =
 
     from . import sensors, world
 
+    rows = evaluate.BLOCK if rows is None else rows
     rng = np.random.default_rng(seed)
     # One network per row, batch axis last, weights target-major and firing
     # rates carried, as the evaluator runs them.

@@ -125,6 +125,29 @@ def test_robot_axis_broadcasts_against_params():
         np.testing.assert_allclose(np.asarray(out2[r]), np.asarray(out1), rtol=1e-6)
 
 
+def test_target_major_weights_and_carried_firing_are_bitwise_the_plain_step():
+    # The engine's loop form (weights target-major, firing rates carried) must
+    # not change a bit of any trial; a batch of networks, both robots, 30 steps.
+    import jax
+
+    rng = np.random.default_rng(9)
+    p = ctrnn.decode(rng.uniform(-10, 10, (64, 263)).astype(np.float32))
+    tm = ctrnn.target_major(p)
+    assert tm.w_in.shape == (10, 11, 64) and tm.w_out.shape == (3, 10, 64)
+    np.testing.assert_array_equal(np.asarray(tm.w_rec), np.swapaxes(np.asarray(p.w_rec), 0, 1))
+    plain = jax.jit(lambda y, x: ctrnn.step(p, y, x))
+    carried = jax.jit(lambda y, x, f: ctrnn.step(tm, y, x, ctrnn.DT, f))
+    y_a = y_b = np.zeros((2, 10, 64), np.float32)
+    f_b = ctrnn.firing(tm, y_b)
+    for _ in range(30):
+        inputs = rng.uniform(0, 1, (2, 11, 64)).astype(np.float32)
+        y_a, out_a = plain(y_a, inputs)
+        y_b, out_b, f_b = carried(y_b, inputs, f_b)
+        np.testing.assert_array_equal(np.asarray(y_a), np.asarray(y_b))
+        np.testing.assert_array_equal(np.asarray(out_a), np.asarray(out_b))
+        np.testing.assert_array_equal(np.asarray(f_b), np.asarray(ctrnn.firing(p, y_a)))
+
+
 def test_sigmoid_values():
     np.testing.assert_allclose(np.asarray(ctrnn.sigmoid(np.array([0.0, 2.0, -2.0], np.float32))),
                                [0.5, 1 / (1 + np.exp(-2)), 1 / (1 + np.exp(2))], rtol=1e-6)
