@@ -18,15 +18,15 @@ import tempfile
 import time
 from pathlib import Path
 
-from sbotlab import config, evolve, io
+from sbotlab import config, evolve, io, stages
 from sbotlab.bench import cpu_model
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _settings(scale: str, generations: int) -> dict:
-    evo = config.resolve({"scale": scale}, scales_dir=ROOT / "config" / "scales")["evolution"]
-    return {**{k: evo[k] for k in evolve.EvolutionConfig.__dataclass_fields__ if k != "seed"}, "generations": generations}
+def _settings(scale: str, generations: int) -> stages.EvolutionConfig:
+    cfg = config.resolve({"scale": scale}, scales_dir=ROOT / "config" / "scales")
+    return stages.EvolutionConfig.from_config(cfg).replace(generations=generations)
 
 
 def _timed(fn):
@@ -43,7 +43,7 @@ def main(argv=None) -> int:
     p.add_argument("--repeats", type=int, default=3)
     args = p.parse_args(argv)
     settings = _settings(args.scale, args.generations)
-    cfgs = [evolve.EvolutionConfig(seed=s, **settings) for s in range(1, args.runs + 1)]
+    cfgs = evolve.run_configs(settings, range(1, args.runs + 1))
     quiet = lambda line: None  # noqa: E731
     times = {"separate": [], "batched": []}
     with tempfile.TemporaryDirectory() as tmp:
@@ -58,7 +58,7 @@ def main(argv=None) -> int:
                                [tmp / f"{tag}-b{c.seed}.ckpt.nc" for c in cfgs], log=quiet, progress=False)
 
         # Warm-up: compile the engine for both table sizes (one run's genotypes, all runs').
-        warm = [evolve.EvolutionConfig(**{**c.as_dict(), "generations": 1}) for c in cfgs]
+        warm = evolve.run_configs(settings.replace(generations=1), range(1, args.runs + 1))
         evolve.evolve(warm[0], tmp / "w.nc", tmp / "w.ckpt.nc", log=quiet, progress=False)
         evolve.evolve_runs(warm, [tmp / f"w{c.seed}.nc" for c in warm], [tmp / f"wc{c.seed}.nc" for c in warm],
                            log=quiet, progress=False)
@@ -70,7 +70,7 @@ def main(argv=None) -> int:
         same = all(io.dataset_digest(tmp / f"0-s{c.seed}.nc") == io.dataset_digest(tmp / f"0-b{c.seed}.nc") for c in cfgs)
     work = args.runs * args.generations
     result = {"cpu": cpu_model(), "scale": args.scale, "runs": args.runs, "generations": args.generations,
-              "population": settings["population"], "repeats": args.repeats, "bitwise_same_runs": same}
+              "population": settings.ga.population, "repeats": args.repeats, "bitwise_same_runs": same}
     for way, ts in times.items():
         wall, cpu = statistics.median(t[0] for t in ts), statistics.median(t[1] for t in ts)
         result[way] = {"wall_s": [round(t[0], 2) for t in ts], "cpu_s": [round(t[1], 2) for t in ts],

@@ -5,7 +5,10 @@
 command's parser, adds the options and returns the handler; a command's
 module is imported only when that command runs or its help is shown.  To add a
 command, add a row here; to add an option, add one ``add_argument`` line to
-the command's function.
+the command's function.  A stage's settings are no such lines: they are read
+from the workflow config, and their override options generated from the
+stage's dataclass (``sbotlab.stages.add_options``); a new setting is a new
+field there.
 
 A handler raises ``UsageError`` for a bad argument (the command's usage and the
 message, exit status 2).  A missing, damaged or mismatched input dataset

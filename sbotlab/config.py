@@ -17,6 +17,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+from dataclasses import field
 from pathlib import Path
 
 import yaml
@@ -30,6 +31,14 @@ SCHEMA_PATH = ROOT / "workflow" / "schemas" / "config.schema.yaml"
 # (``generations`` longer than before extends a finished run; ``batch_runs``
 # evolves the same runs in one job instead of one job each).
 RESUMABLE_EVOLUTION_KEYS = ("generations", "checkpoint_every", "batch_runs")
+# Evolution keys that say how many runs there are and how they are scheduled,
+# not how any one run evolves: no run's job depends on them.
+BATCH_EVOLUTION_KEYS = ("runs", "batch_runs")
+
+
+def knob(help: str, **kwargs):
+    """A dataclass field that is a config key (sbotlab.stages): ``help`` is its command-line help."""
+    return field(metadata={"help": help}, **kwargs)
 
 
 class ConfigError(ValueError):
@@ -152,5 +161,5 @@ def checkpoint_tag(evolution: dict) -> str:
     while changing only ``generations`` (extending a run) or ``checkpoint_every``
     finds and resumes the same checkpoint.
     """
-    keep = {k: v for k, v in evolution.items() if k not in (*RESUMABLE_EVOLUTION_KEYS, "runs")}
+    keep = {k: v for k, v in evolution.items() if k not in (*RESUMABLE_EVOLUTION_KEYS, *BATCH_EVOLUTION_KEYS)}
     return hashlib.sha256(json.dumps(keep, sort_keys=True).encode()).hexdigest()[:10]

@@ -14,7 +14,6 @@ populations in one engine batch, and each run is bitwise the run evolved alone.
 """
 from __future__ import annotations
 
-import dataclasses
 import json
 import os
 import sys
@@ -25,10 +24,11 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from . import contracts, ga, io, orientations, paper
+from . import contracts, ga, io, orientations, stages
 from .cli import UsageError, load_workflow_config, writable_output
 from .ctrnn import GENOTYPE_LENGTH
 from .seeds import is_seed
+from .stages import EvolutionConfig
 
 F_MAX = 100.0
 # A genotype "reached F = 100" when its mean over the trials is 100 up to float rounding.
@@ -36,46 +36,39 @@ F_MAX_TOL = 1e-9
 
 
 @dataclass(frozen=True)
-class EvolutionConfig:
+class RunConfig:
+    """One evolutionary run: its seed and the evolution stage's settings."""
+
     seed: int
-    generations: int
-    population: int = paper.POPULATION
-    n_parents: int = paper.N_PARENTS
-    copies: int = paper.COPIES
-    mutation_rate: float = paper.MUTATION_RATE
-    mutation_sigma: float = 0.5  # the sensitivity study's pick; the paper gives no value (book/reconstruction.md)
-    theta_n: int = paper.EVOLUTION_THETA_N
-    trials_per_duplet: int = paper.EVOLUTION_TRIALS_PER_DUPLET
-    noise_scale: float = 1.0
-    checkpoint_every: int = 100
+    evolution: EvolutionConfig
 
     def __post_init__(self):
-        for name in ("generations", "theta_n", "trials_per_duplet", "checkpoint_every"):
-            if int(getattr(self, name)) < 1:
-                raise ValueError(f"{name} must be a positive integer, got {getattr(self, name)}")
         if not is_seed(self.seed):
             raise ValueError(f"seed must be in [0, 2**32), got {self.seed}")
-        if not (np.isfinite(self.noise_scale) and self.noise_scale >= 0):
-            raise ValueError(f"noise_scale must be >= 0, got {self.noise_scale}")
-        self.ga_params()  # validates population = n_parents x copies
+
+    @property
+    def generations(self) -> int:
+        return self.evolution.generations
 
     def ga_params(self) -> ga.GAParams:
-        return ga.GAParams(
-            population=self.population,
-            n_parents=self.n_parents,
-            copies=self.copies,
-            mutation_rate=self.mutation_rate,
-            mutation_sigma=self.mutation_sigma,
-        )
+        return self.evolution.ga
 
     def as_dict(self) -> dict:
-        return dataclasses.asdict(self)
+        """The settings the run depends on, as its datasets and checkpoint record them: the seed and the
+        evolution section less the run count and scheduling."""
+        section = self.evolution.section()
+        return {"seed": self.seed, **{k: section[k] for k in EvolutionConfig.run_keys()}}
 
 
-def generation_trials(cfg: EvolutionConfig, generation: int):
+def run_configs(evolution: EvolutionConfig, seeds) -> list[RunConfig]:
+    return [RunConfig(int(seed), evolution) for seed in seeds]
+
+
+def generation_trials(cfg: RunConfig, generation: int):
     from .evaluate import make_trials
 
-    return make_trials(cfg.seed, orientations.duplets(cfg.theta_n), cfg.trials_per_duplet, stream=(generation,))
+    evo = cfg.evolution
+    return make_trials(cfg.seed, orientations.duplets(evo.theta_n), evo.trials_per_duplet, stream=(generation,))
 
 
 class History:
@@ -151,7 +144,7 @@ def _resumable_keys(settings: dict) -> dict:
     return {k: v for k, v in settings.items() if k not in RESUMABLE_EVOLUTION_KEYS}
 
 
-def load_checkpoint(cfg: EvolutionConfig, path: Path):
+def load_checkpoint(cfg: RunConfig, path: Path):
     """(GAState, History, evaluated, fitness) from a checkpoint, or None if there is none.
 
     A checkpoint made under other settings is refused, except for
@@ -177,12 +170,13 @@ def load_checkpoint(cfg: EvolutionConfig, path: Path):
             "delete it to start afresh"
         )
     generation = int(ds.attrs["next_generation"])
-    expected = (cfg.population, GENOTYPE_LENGTH)
+    population = cfg.ga_params().population
+    expected = (population, GENOTYPE_LENGTH)
     for name in ("population", "final_population"):
         if name in ds and ds[name].shape != expected:
             raise CheckpointError(
                 f"checkpoint {path} holds a {name} of shape {ds[name].shape}, expected {expected} "
-                f"(population {cfg.population} x {GENOTYPE_LENGTH} genes)"
+                f"(population {population} x {GENOTYPE_LENGTH} genes)"
             )
     lengths = {name: ds[name].shape[0] for name in ("best_fitness", "mean_fitness", "min_fitness", "best_genotype")}
     if set(lengths.values()) != {generation}:
@@ -199,8 +193,8 @@ def load_checkpoint(cfg: EvolutionConfig, path: Path):
         )
     evaluated = fitness = None
     if "final_population" in ds and "final_fitness" in ds:
-        if ds.final_fitness.shape != (cfg.population,):
-            raise CheckpointError(f"checkpoint {path}: final_fitness has shape {ds.final_fitness.shape}, expected ({cfg.population},)")
+        if ds.final_fitness.shape != (population,):
+            raise CheckpointError(f"checkpoint {path}: final_fitness has shape {ds.final_fitness.shape}, expected ({population},)")
         evaluated, fitness = ds.final_population.values.astype(np.float32), ds.final_fitness.values
     elif generation > 0:
         raise CheckpointError(f"checkpoint {path} lacks final_population/final_fitness (the last evaluated generation)")
@@ -223,7 +217,7 @@ def _hms(seconds: float) -> str:
     return f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}"
 
 
-def run_dataset(cfg: EvolutionConfig, history: History, population, fitness) -> xr.Dataset:
+def run_dataset(cfg: RunConfig, history: History, population, fitness) -> xr.Dataset:
     best = np.array(history.best)
     reached = best >= F_MAX - F_MAX_TOL
     return xr.Dataset(
@@ -245,7 +239,7 @@ def run_dataset(cfg: EvolutionConfig, history: History, population, fitness) -> 
     )
 
 
-def evolve(cfg: EvolutionConfig, out, checkpoint=None, log=None, workflow_config=None, progress=None) -> Path:
+def evolve(cfg: RunConfig, out, checkpoint=None, log=None, workflow_config=None, progress=None) -> Path:
     """Run (or resume, or extend) one evolutionary run and write its dataset to ``out``.
 
     The checkpoint is written every ``checkpoint_every`` generations and at the
@@ -334,7 +328,7 @@ def evolve_runs(cfgs, outs, checkpoints=None, log=None, workflow_config=None, pr
         t0 = time.perf_counter()
         populations = [ga.ask(params, r.state) for r in active]
         fitness = mean_fitness_sets([(pop, generation_trials(r.cfg, r.state.generation)) for r, pop in zip(active, populations)],
-                                    cfgs[0].noise_scale)
+                                    cfgs[0].evolution.noise_scale)
         done_here += 1
         step = time.perf_counter() - t0
         per_gen = (time.perf_counter() - started) / done_here
@@ -350,7 +344,7 @@ def evolve_runs(cfgs, outs, checkpoints=None, log=None, workflow_config=None, pr
             )
             if bar is not None:
                 bar.update(1)
-            if run.state.generation % run.cfg.checkpoint_every == 0 or run.state.generation == generations:
+            if run.state.generation % run.cfg.evolution.checkpoint_every == 0 or run.state.generation == generations:
                 io.write_dataset(_checkpoint_dataset(run.cfg, run.state, run.history, run.evaluated, run.fitness),
                                  run.checkpoint, config={"evolution": run.cfg.as_dict(), **provenance},
                                  seed=run.cfg.seed, before_commit=_checkpoint_pause, contract=contracts.CHECKPOINT)
@@ -368,7 +362,7 @@ def evolve_runs(cfgs, outs, checkpoints=None, log=None, workflow_config=None, pr
 class _Run:
     """One run of a batch: its settings, files, GA state, history and last evaluated generation."""
 
-    cfg: EvolutionConfig
+    cfg: RunConfig
     out: Path
     checkpoint: Path
     state: ga.GAState
@@ -403,20 +397,17 @@ def combine(run_paths, out, workflow_config=None) -> Path:
 
 # ---------------------------------------------------------------- CLI
 
+# What `sbotlab evolve` reads and may override: the evolution settings of one run.
+RUN_SETTINGS = stages.uses(EvolutionConfig, *EvolutionConfig.run_keys())
+
 
 def evolve_arguments(p):
-    defaults = EvolutionConfig(seed=1, generations=10_000)
     p.add_argument("--seed", type=int, nargs="+", required=True,
                    help="the run's seed; several seeds evolve their runs together, in one batch (evolution.batch_runs)")
-    p.add_argument("--generations", type=int, default=defaults.generations)
     p.add_argument("--out", nargs="+", required=True, help="output netCDF file, one per seed")
     p.add_argument("--checkpoint", nargs="+", default=None, help="checkpoint file, one per seed (default: OUT.checkpoint.nc)")
-    for field in ("population", "n_parents", "copies", "theta_n", "trials_per_duplet", "checkpoint_every"):
-        p.add_argument("--" + field.replace("_", "-"), type=int, default=getattr(defaults, field))
-    for field in ("mutation_rate", "mutation_sigma", "noise_scale"):
-        p.add_argument("--" + field.replace("_", "-"), type=float, default=getattr(defaults, field))
-    p.add_argument("--workflow-config", default=None, help="resolved workflow config, embedded for provenance")
     p.add_argument("--no-progress", action="store_true", help="no progress bar (log lines only)")
+    stages.add_options(p, RUN_SETTINGS)
     return _run_cli
 
 
@@ -436,24 +427,20 @@ def figures_arguments(f):
 
 
 def _run_cli(args):
-    from .config import check_section
-
     n = len(args.seed)
     if len(args.out) != n or (args.checkpoint is not None and len(args.checkpoint) != n):
         raise UsageError(f"{n} seed(s) need as many --out files{' and --checkpoint files' if args.checkpoint else ''}, "
                          f"got {len(args.out)}{f' and {len(args.checkpoint)}' if args.checkpoint else ''}")
     outs = [writable_output(o) for o in args.out]
     checkpoints = [writable_output(c) for c in args.checkpoint] if args.checkpoint else [None] * n
-    settings = {name: getattr(args, name) for name in EvolutionConfig.__dataclass_fields__ if name != "seed"}
+    (evolution,), config = stages.from_args(args, RUN_SETTINGS)  # the workflow schema's ranges, e.g. theta_n <= 360
     try:
-        check_section("evolution", settings)  # the workflow schema's ranges, e.g. theta_n <= 360
-        cfgs = [EvolutionConfig(seed=seed, **settings) for seed in args.seed]
+        cfgs = run_configs(evolution, args.seed)
         _check_batch(cfgs, outs, checkpoints)  # shared seeds or files, an output that is its own checkpoint
-    except ValueError as exc:  # ConfigError is one
+    except ValueError as exc:
         raise UsageError(str(exc)) from exc
     # A checkpoint of another configuration, or an inconsistent one, is a CheckpointError (a DatasetError).
-    evolve_runs(cfgs, outs, checkpoints, workflow_config=load_workflow_config(args.workflow_config),
-                progress=False if args.no_progress else None)
+    evolve_runs(cfgs, outs, checkpoints, workflow_config=config, progress=False if args.no_progress else None)
     return 0
 
 

@@ -18,6 +18,7 @@ from typing import NamedTuple
 import numpy as np
 
 from . import paper
+from .config import knob
 from .ctrnn import GENE_RANGE, GENOTYPE_LENGTH
 
 _STREAM_INIT = 0
@@ -26,11 +27,15 @@ _STREAM_MUTATE = 1
 
 @dataclass(frozen=True)
 class GAParams:
-    population: int = paper.POPULATION
-    n_parents: int = paper.N_PARENTS
-    copies: int = paper.COPIES
-    mutation_rate: float = paper.MUTATION_RATE
-    mutation_sigma: float = 0.5  # the sensitivity study's pick; the paper gives no value (book/reconstruction.md)
+    """The GA's settings.  The fields declared with ``knob`` are keys of the config's ``evolution`` section
+    (sbotlab.stages.EvolutionConfig embeds this class); the others are the genotype's fixed layout."""
+
+    population: int = knob("genotypes per generation (n_parents x copies)", default=paper.POPULATION)
+    n_parents: int = knob("best genotypes of a generation that reproduce", default=paper.N_PARENTS)
+    copies: int = knob("copies of each parent in the next generation (the first unchanged)", default=paper.COPIES)
+    mutation_rate: float = knob("probability that a copy's gene gets a Gaussian offset", default=paper.MUTATION_RATE)
+    # 0.5: the sensitivity study's pick; the paper gives no value (book/reconstruction.md)
+    mutation_sigma: float = knob("standard deviation of the Gaussian offset", default=0.5)
     gene_range: float = GENE_RANGE
     n_genes: int = GENOTYPE_LENGTH
 

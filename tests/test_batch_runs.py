@@ -10,6 +10,7 @@ import pytest
 from sbotlab import config as cfg
 from sbotlab import evaluate, evolve, io
 
+from settings import run_config
 from test_evolve import CLI_SMALL, SMALL, _cli, _kill_when
 
 REPO = Path(__file__).resolve().parents[1]
@@ -20,16 +21,15 @@ def _quiet(line):
 
 
 def _test_scale_settings(generations=None):
+    """The test scale's run count and evolution settings (as ``run_config`` changes)."""
     evo = cfg.resolve({"scale": "test"}, scales_dir=REPO / "config" / "scales")["evolution"]
-    settings = {k: evo[k] for k in evolve.EvolutionConfig.__dataclass_fields__ if k != "seed"}
-    if generations is not None:
-        settings["generations"] = generations
-    return evo["runs"], settings
+    settings = {} if generations is None else {"generations": generations}
+    return evo["runs"], {"generations": evo["generations"], **settings}
 
 
-def _assert_same_files(a, b):
+def _assert_same_files(a, b, ignore_attrs=()):
     for pa, pb in zip(a, b):
-        assert io.dataset_digest(pa) == io.dataset_digest(pb), (pa, pb)
+        assert io.dataset_digest(pa, ignore_attrs) == io.dataset_digest(pb, ignore_attrs), (pa, pb)
 
 
 def test_trial_sets_in_one_batch_equal_each_set_alone():
@@ -50,7 +50,7 @@ def test_trial_sets_in_one_batch_equal_each_set_alone():
 def test_batched_runs_equal_separate_runs_at_the_test_scale(tmp_path):
     """The test scale's runs (population 100 x 40 trials: a generation of two runs fills two working batches)."""
     runs, settings = _test_scale_settings()
-    cfgs = [evolve.EvolutionConfig(seed=s, **settings) for s in range(1, runs + 1)]
+    cfgs = [run_config(s, **settings) for s in range(1, runs + 1)]
     alone = [evolve.evolve(c, tmp_path / f"alone{c.seed}.nc", log=_quiet, progress=False) for c in cfgs]
     lines = []
     batched = evolve.evolve_runs(cfgs, [tmp_path / f"batch{c.seed}.nc" for c in cfgs], log=lines.append,
@@ -64,11 +64,11 @@ def test_batched_runs_equal_separate_runs_at_the_test_scale(tmp_path):
 
 def test_a_batch_resumes_runs_that_stand_at_different_generations(tmp_path):
     """Run 1 already further than run 2 (its checkpoint from a longer job): the batch finishes both, bitwise."""
-    cfgs = [evolve.EvolutionConfig(seed=s, generations=6, **SMALL) for s in (5, 6, 7)]
+    cfgs = [run_config(s, generations=6, **SMALL) for s in (5, 6, 7)]
     alone = [evolve.evolve(c, tmp_path / f"alone{c.seed}.nc", log=_quiet, progress=False) for c in cfgs]
     outs = [tmp_path / f"batch{c.seed}.nc" for c in cfgs]
-    evolve.evolve(evolve.EvolutionConfig(seed=5, generations=4, **SMALL), outs[0], log=_quiet, progress=False)
-    evolve.evolve(evolve.EvolutionConfig(seed=7, generations=6, **SMALL), outs[2], log=_quiet, progress=False)
+    evolve.evolve(run_config(5, generations=4, **SMALL), outs[0], log=_quiet, progress=False)
+    evolve.evolve(run_config(7, generations=6, **SMALL), outs[2], log=_quiet, progress=False)
     lines = []
     evolve.evolve_runs(cfgs, outs, log=lines.append, progress=False)
     assert "resuming seed 5" in "\n".join(lines) and "at generation 4" in "\n".join(lines)
@@ -79,7 +79,7 @@ def test_a_batch_resumes_runs_that_stand_at_different_generations(tmp_path):
 @pytest.mark.parametrize("when", ["after_checkpoint", "during_checkpoint_write"])
 def test_batched_job_killed_and_resumed_equals_separate_runs(tmp_path, when):
     seeds = (3, 4)
-    alone = [evolve.evolve(evolve.EvolutionConfig(seed=s, generations=8, **SMALL), tmp_path / f"alone{s}.nc",
+    alone = [evolve.evolve(run_config(s, generations=8, **SMALL), tmp_path / f"alone{s}.nc",
                            log=_quiet, progress=False) for s in seeds]
     outs = [tmp_path / f"run{s}.nc" for s in seeds]
     ckpts = [tmp_path / f"ckpt{s}.nc" for s in seeds]
@@ -98,8 +98,10 @@ def test_batched_job_killed_and_resumed_equals_separate_runs(tmp_path, when):
     log = resumed.communicate(timeout=300)[0]
     assert resumed.returncode == 0, log
     assert "resuming seed 3" in log and "resuming seed 4" in log
-    _assert_same_files(alone, outs)
-    _assert_same_files([p.with_name(p.name + ".checkpoint.nc") for p in alone], ckpts)
+    # The job, run by hand, embeds the scale's config it read (the runs above embed none); the run's own
+    # settings (attribute evolution_config) and every variable are compared.
+    _assert_same_files(alone, outs, ignore_attrs=("config",))
+    _assert_same_files([p.with_name(p.name + ".checkpoint.nc") for p in alone], ckpts, ignore_attrs=("config",))
     assert not list(tmp_path.glob(".*.tmp")), "the resumed job clears the killed attempt's temporaries"
 
 

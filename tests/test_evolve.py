@@ -11,6 +11,7 @@ import pytest
 import xarray as xr
 
 from sbotlab import contracts, evolve, io
+from settings import run_config
 
 SMALL = dict(population=10, n_parents=2, copies=5, theta_n=2, trials_per_duplet=1, checkpoint_every=2)
 CLI_SMALL = [f"--{k.replace('_', '-')}={v}" for k, v in SMALL.items()]
@@ -34,7 +35,7 @@ def _vars_equal(a: Path, b: Path):
 @pytest.fixture(scope="module")
 def reference_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("ref") / "run.nc"
-    evolve.evolve(evolve.EvolutionConfig(seed=3, generations=8, **SMALL), out, log=lambda s: None)
+    evolve.evolve(run_config(3, generations=8, **SMALL), out, log=lambda s: None)
     return out
 
 
@@ -66,7 +67,7 @@ def test_best_genotype_fitness_reproduces(reference_run):
     from sbotlab.evaluate import mean_fitness
 
     ds = io.open_dataset(reference_run)
-    cfg = evolve.EvolutionConfig(seed=3, generations=8, **SMALL)
+    cfg = run_config(3, generations=8, **SMALL)
     g = 5
     f = mean_fitness(ds.best_genotype.values[g], evolve.generation_trials(cfg, g))
     assert f[0] == ds.best_fitness.values[g]
@@ -74,7 +75,7 @@ def test_best_genotype_fitness_reproduces(reference_run):
 
 def test_same_seed_same_dataset(reference_run, tmp_path):
     out = tmp_path / "again.nc"
-    evolve.evolve(evolve.EvolutionConfig(seed=3, generations=8, **SMALL), out, log=lambda s: None)
+    evolve.evolve(run_config(3, generations=8, **SMALL), out, log=lambda s: None)
     _vars_equal(reference_run, out)
 
 
@@ -129,11 +130,11 @@ def test_resume_after_sigkill_is_bitwise_identical(reference_run, tmp_path, when
 def test_checkpoint_of_other_config_is_refused(tmp_path):
     out = tmp_path / "run.nc"
     ckpt = tmp_path / "ckpt.nc"
-    cfg = evolve.EvolutionConfig(seed=3, generations=8, **SMALL)
+    cfg = run_config(3, generations=8, **SMALL)
     state, history = evolve.ga.init(cfg.ga_params(), 3), evolve.History()
     io.write_dataset(evolve._checkpoint_dataset(cfg, state, history), ckpt, seed=cfg.seed,
                      contract=contracts.CHECKPOINT)
-    other = evolve.EvolutionConfig(seed=3, generations=8, **{**SMALL, "mutation_sigma": 2.0})
+    other = run_config(3, generations=8, **{**SMALL, "mutation_sigma": 2.0})
     with pytest.raises(ValueError, match="mutation_sigma"):
         evolve.evolve(other, out, ckpt, log=lambda s: None)
 
@@ -176,7 +177,7 @@ def test_combine_flags_runs_reaching_F100(tmp_path):
     paths = []
     for seed, best in [(1, [5.0, 100.0, 99.0]), (2, [1.0, 2.0, 3.0])]:
         h = evolve.History.from_arrays(best, np.zeros(3), np.zeros(3), np.zeros((3, 263), np.float32))
-        cfg = evolve.EvolutionConfig(seed=seed, generations=3, **SMALL)
+        cfg = run_config(seed, generations=3, **SMALL)
         ds = evolve.run_dataset(cfg, h, np.zeros((10, 263), np.float32), np.zeros(10))
         paths.append(io.write_dataset(ds, tmp_path / f"run{seed}.nc", seed=seed))
     evo = io.open_dataset(evolve.combine(paths, tmp_path / "evolution.nc"))
@@ -199,7 +200,7 @@ def test_combine_names_a_missing_run(tmp_path):
 
 def test_log_line_per_generation_and_progress_bar(tmp_path, capsys):
     lines = []
-    cfg = evolve.EvolutionConfig(seed=4, generations=3, **SMALL)
+    cfg = run_config(4, generations=3, **SMALL)
     evolve.evolve(cfg, tmp_path / "run.nc", log=lines.append, progress=True)
     gens = [ln for ln in lines if ln.startswith("generation ")]
     assert len(gens) == 3
@@ -233,7 +234,7 @@ def test_run_dataset_cf_attributes(reference_run):
 
 def test_combine_refuses_repeated_seeds(tmp_path):
     h = evolve.History.from_arrays([1.0, 2.0], np.zeros(2), np.zeros(2), np.zeros((2, 263), np.float32))
-    cfg = evolve.EvolutionConfig(seed=1, generations=2, **SMALL)
+    cfg = run_config(1, generations=2, **SMALL)
     ds = evolve.run_dataset(cfg, h, np.zeros((10, 263), np.float32), np.zeros(10))
     paths = [io.write_dataset(ds, tmp_path / f"run{i}.nc", seed=1) for i in (1, 2)]
     with pytest.raises(ValueError, match="share a seed: 1"):
@@ -249,7 +250,7 @@ def test_cli_refuses_checkpoint_of_other_config_with_a_message(tmp_path, capsys)
     from sbotlab import cli
 
     ckpt = tmp_path / "ckpt.nc"
-    cfg = evolve.EvolutionConfig(seed=3, generations=8, **SMALL)
+    cfg = run_config(3, generations=8, **SMALL)
     io.write_dataset(evolve._checkpoint_dataset(cfg, evolve.ga.init(cfg.ga_params(), 3), evolve.History()), ckpt,
                      seed=cfg.seed, contract=contracts.CHECKPOINT)
     args = ["evolve", "--seed=3", "--generations=8", f"--out={tmp_path / 'run.nc'}", f"--checkpoint={ckpt}",
@@ -277,7 +278,7 @@ def test_figures_cli_names_a_missing_dataset(tmp_path, capsys):
 
 
 def test_default_log_goes_to_stdout_beside_the_bar(tmp_path, capsys):
-    cfg = evolve.EvolutionConfig(seed=4, generations=2, **SMALL)
+    cfg = run_config(4, generations=2, **SMALL)
     evolve.evolve(cfg, tmp_path / "run.nc", progress=True)
     captured = capsys.readouterr()
     assert [ln for ln in captured.out.splitlines() if ln.startswith("generation ")][-1].startswith("generation 2/2 best")

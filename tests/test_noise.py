@@ -198,7 +198,7 @@ def test_cli_noise_sweep_and_figure(tmp_path, capsys):
     assert cli.main(["noise-figure", str(out), "--out", str(png)]) == 0
     assert png.exists() and png.with_suffix(".pdf").exists()
     # a missing selection fails with a message naming the file
-    rc = cli.main(["noise-sweep", "--selection", str(tmp_path / "nope.nc"), "--out", str(out), "--levels", "0",
+    rc = cli.main(["noise-sweep", "--selection", str(tmp_path / "nope.nc"), "--out", str(out), "--levels", "0", "1",
                    "--trials", "8", "--seed", "3"])
     assert rc == 1 and "nope.nc" in capsys.readouterr().err
     with pytest.raises(SystemExit) as exc:

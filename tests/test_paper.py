@@ -1,5 +1,5 @@
 """The paper's method constants (sbotlab/paper.py) are the ones the paper scale, the engine, the GA and the
-command-line defaults use."""
+commands run with ``--scale paper`` use."""
 from __future__ import annotations
 
 import argparse
@@ -7,16 +7,16 @@ from pathlib import Path
 
 import yaml
 
-from sbotlab import cli, evolve, fitness, ga, paper, world
+from sbotlab import cli, config, fitness, ga, paper, stages, world
 
 SCALE = yaml.safe_load((Path(__file__).resolve().parents[1] / "config/scales/paper.yaml").read_text())
 
 
 def _defaults(command: str, *required: str) -> argparse.Namespace:
-    """The options a command gets when only its ``required`` ones are given."""
+    """The options a command gets when only ``required`` ones (and ``--scale paper``) are given."""
     parser = argparse.ArgumentParser()
     cli.resolve(cli.COMMANDS[command][0])(parser)
-    return parser.parse_args(list(required))
+    return parser.parse_args([*required, "--scale", "paper"])
 
 
 def test_the_paper_scale_is_the_papers_method():
@@ -36,14 +36,15 @@ def test_engine_and_ga_defaults_are_the_papers():
     assert (w.max_steps, w.max_collisions, fitness.MAX_COLLISIONS) == (250, 20, 20)
     g = ga.GAParams()
     assert (g.population, g.n_parents, g.copies, g.mutation_rate) == (100, 5, 20, 0.25)
-    c = evolve.EvolutionConfig(seed=1, generations=1)
-    assert (c.population, c.theta_n, c.trials_per_duplet) == (100, 4, 4)
+    c = stages.EvolutionConfig.from_config(config.resolve({"scale": "paper"}, scales_dir=config.ROOT / "config/scales"))
+    assert (c.ga.population, c.theta_n, c.trials_per_duplet) == (100, 4, 4)
     assert paper.value(paper.EVOLUTION, "trials_per_genotype") == 40
     assert paper.value(paper.SELECTION, "trials") == 36_000
 
 
 def test_command_line_defaults_are_the_papers():
-    sel = _defaults("select-chunk", "--evolution", "e.nc", "--out", "c.nc", "--chunk", "0", "--chunks", "1")
-    assert (sel.first_generation, sel.theta_n, sel.trials_per_duplet, sel.max_collisions) == (5000, 8, 1000, 20)
-    post = _defaults("posteval", "--selection", "s.nc", "--out", "p.nc")
+    args = _defaults("select-chunk", "--evolution", "e.nc", "--out", "c.nc", "--chunk", "0")
+    (sel,), _ = stages.from_args(args, stages.SelectionConfig)
+    assert (sel.first_generation, sel.theta_n, sel.trials_per_duplet, args.max_collisions) == (5000, 8, 1000, 20)
+    (post,), _ = stages.from_args(_defaults("posteval", "--selection", "s.nc", "--out", "p.nc"), stages.PostevalConfig)
     assert (post.theta_n, post.trials_per_duplet) == (8, 1000)

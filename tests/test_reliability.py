@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from conftest import copy_worktree, snakemake
+from settings import run_config
 from sbotlab import evolve, io
 
 SMALL = dict(population=10, n_parents=2, copies=5, theta_n=2, trials_per_duplet=1, checkpoint_every=2)
@@ -47,18 +48,18 @@ def test_same_path_for_output_and_checkpoint_is_refused(tmp_path):
     assert status == 2 and "same file" in text, text
     assert "wrote" not in text
     with pytest.raises(ValueError, match="same file"):
-        evolve.evolve(evolve.EvolutionConfig(seed=7, generations=2, **SMALL), out, checkpoint=out)
+        evolve.evolve(run_config(7, generations=2, **SMALL), out, checkpoint=out)
 
 
 def test_extending_a_run_equals_the_longer_run(tmp_path):
     """A finished G-generation run extended to 2G is bitwise the straight 2G run (checkpoint_every may change)."""
     straight = tmp_path / "straight.nc"
-    evolve.evolve(evolve.EvolutionConfig(seed=5, generations=6, **SMALL), straight, log=lambda s: None)
+    evolve.evolve(run_config(5, generations=6, **SMALL), straight, log=lambda s: None)
     out, ckpt = tmp_path / "run.nc", tmp_path / "run.ckpt.nc"
-    evolve.evolve(evolve.EvolutionConfig(seed=5, generations=3, **{**SMALL, "checkpoint_every": 1}), out, ckpt,
+    evolve.evolve(run_config(5, generations=3, **{**SMALL, "checkpoint_every": 1}), out, ckpt,
                   log=lambda s: None)
     lines = []
-    evolve.evolve(evolve.EvolutionConfig(seed=5, generations=6, **SMALL), out, ckpt, log=lines.append)
+    evolve.evolve(run_config(5, generations=6, **SMALL), out, ckpt, log=lines.append)
     assert any("at generation 3" in line for line in lines), lines
     assert sum(line.startswith("generation ") for line in lines) == 3  # only generations 4-6 evaluated
     assert io.dataset_digest(out) == io.dataset_digest(straight)
@@ -66,7 +67,7 @@ def test_extending_a_run_equals_the_longer_run(tmp_path):
 
 def test_a_finished_run_is_rewritten_from_its_checkpoint_without_evaluating(tmp_path):
     out, ckpt = tmp_path / "run.nc", tmp_path / "run.ckpt.nc"
-    cfg = evolve.EvolutionConfig(seed=5, generations=4, **SMALL)
+    cfg = run_config(5, generations=4, **SMALL)
     evolve.evolve(cfg, out, ckpt, log=lambda s: None)
     before = io.dataset_digest(out)
     out.unlink()
@@ -78,9 +79,9 @@ def test_a_finished_run_is_rewritten_from_its_checkpoint_without_evaluating(tmp_
 
 def test_shortening_a_run_is_refused(tmp_path):
     out, ckpt = tmp_path / "run.nc", tmp_path / "run.ckpt.nc"
-    evolve.evolve(evolve.EvolutionConfig(seed=5, generations=4, **SMALL), out, ckpt, log=lambda s: None)
+    evolve.evolve(run_config(5, generations=4, **SMALL), out, ckpt, log=lambda s: None)
     with pytest.raises(evolve.CheckpointError, match="beyond the 2 generations"):
-        evolve.evolve(evolve.EvolutionConfig(seed=5, generations=2, **SMALL), out, ckpt, log=lambda s: None)
+        evolve.evolve(run_config(5, generations=2, **SMALL), out, ckpt, log=lambda s: None)
 
 
 # ------------------------------------------------------------------ messages, not tracebacks
@@ -90,7 +91,7 @@ def finished_run(tmp_path_factory):
     """(run.nc, checkpoint) of a finished 4-generation run."""
     folder = tmp_path_factory.mktemp("finished")
     out, ckpt = folder / "run.nc", folder / "run.ckpt.nc"
-    evolve.evolve(evolve.EvolutionConfig(seed=6, generations=4, **SMALL), out, ckpt, log=lambda s: None)
+    evolve.evolve(run_config(6, generations=4, **SMALL), out, ckpt, log=lambda s: None)
     return out, ckpt
 
 
@@ -311,6 +312,29 @@ def test_a_deleted_intermediate_dataset_is_rebuilt(e2e_root, tmp_path):
     snakemake(root, "--until", "evolve", *TEST_SCALE, timeout=600)
     assert io.dataset_digest(root / "data/test/runs/run1.nc") == want
     assert "resuming seed 1" in (root / "logs/test/evolve/run1.log").read_text()
+
+
+# Jobs that read none of these sections, whichever of them changes.
+_UPSTREAM = {prefix + rule for prefix in ("", "variant_") for rule in ("evolve", "evolution_combined", "select_chunk",
+                                                                       "select_merge")}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("override, reruns, untouched", [
+    ("noise={trials: 65}", {"noise_sweep", "noise_breakdown", "variant_noise_sweep"},
+     {"posteval", "snapshots", "traces", "phases", "robot_tests", "pool_roles"}),
+    ("posteval={seed: 2003}", {"posteval", "pool_roles", "variant_posteval"},
+     {"snapshots", "noise_sweep", "noise_breakdown", "traces", "robot_tests"}),
+    ("robot_tests={seed: 6007}", {"robot_tests"}, {"posteval", "snapshots", "noise_sweep", "traces", "pool_roles"}),
+])
+def test_a_changed_setting_reruns_the_stages_that_read_it_and_no_others(e2e_root, tmp_path, override, reruns,
+                                                                       untouched):
+    """Rules pass the config file, and keep in their params the settings the job reads: Snakemake's params
+    trigger re-runs exactly those jobs (and what is made from their outputs)."""
+    root = _copy_project(e2e_root, tmp_path / "changed")
+    counts = _job_counts(snakemake(root, "-n", *TEST_SCALE, override, timeout=300).stdout)
+    assert reruns <= counts.keys(), counts
+    assert not (untouched | _UPSTREAM) & counts.keys(), counts
 
 
 def test_bitwise_digest_ignores_only_the_declared_volatile_attributes(finished_run, tmp_path):

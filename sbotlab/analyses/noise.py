@@ -34,7 +34,7 @@ import numpy as np
 import xarray as xr
 
 from .. import contracts
-from ..cli import UsageError, check_seed, load_workflow_config, writable_output
+from ..cli import writable_output
 from ..io import write_dataset
 
 CONDITIONS = ("asymmetric", "symmetric", "symmetric+1")
@@ -320,12 +320,11 @@ def _gripper_l_fraction(gripper):
 
 
 def _sweep_arguments(p, out: str):
+    from .. import stages
+
     p.add_argument("--selection", required=True, help="selection.nc holding the chosen genotype")
     p.add_argument("--out", required=True, help=f"{out} to write")
-    p.add_argument("--levels", required=True, type=float, nargs="+", help="noise factors, e.g. 0 0.01 0.1 1")
-    p.add_argument("--trials", required=True, type=int, help="trials per condition (or component) and level")
-    p.add_argument("--seed", required=True, type=int)
-    p.add_argument("--workflow-config", default=None, help="resolved workflow config (for provenance)")
+    stages.add_options(p, stages.NoiseConfig)
 
 
 def sweep_arguments(p):
@@ -345,25 +344,20 @@ def figure_arguments(f):
 
 
 def _sweep_inputs(args):
-    """Check a sweep command's options; (output path, workflow config, genotype, selection info)."""
-    if args.trials < 1:
-        raise UsageError(f"--trials must be a positive integer, got {args.trials}")
-    if any(not np.isfinite(v) or v < 0 for v in args.levels):
-        raise UsageError(f"--levels must be finite numbers >= 0, got {args.levels}")
-    if len(set(args.levels)) != len(args.levels):
-        raise UsageError(f"--levels must be distinct, got {args.levels}")
-    check_seed(args.seed)
+    """Read a sweep command's settings; (output path, workflow config, genotype, selection info, noise settings)."""
+    from .. import stages
+
+    (noise,), config = stages.from_args(args, stages.NoiseConfig)
     out = writable_output(args.out)
-    config = load_workflow_config(args.workflow_config)
     genotype, info = load_chosen_genotype(args.selection)
-    return out, config, genotype, info
+    return out, config, genotype, info, noise
 
 
 def run(args):
-    out, config, genotype, info = _sweep_inputs(args)
-    ds = sweep(genotype, args.levels, args.trials, args.seed)
+    out, config, genotype, info, noise = _sweep_inputs(args)
+    ds = sweep(genotype, list(noise.levels), noise.trials, noise.seed)
     ds.attrs.update({f"selection_{k}": v for k, v in info.items()})
-    write_dataset(ds, out, config=config, seed=args.seed, contract=contracts.NOISE_SWEEP)
+    write_dataset(ds, out, config=config, seed=noise.seed, contract=contracts.NOISE_SWEEP)
     for cond in CONDITIONS:
         row = ds.sel(condition=cond)
         print(f"{cond:>12}: " + "  ".join(
@@ -376,10 +370,10 @@ def run(args):
 
 
 def run_breakdown(args):
-    out, config, genotype, info = _sweep_inputs(args)
-    ds = breakdown(genotype, args.levels, args.trials, args.seed)
+    out, config, genotype, info, noise = _sweep_inputs(args)
+    ds = breakdown(genotype, list(noise.levels), noise.trials, noise.seed)
     ds.attrs.update({f"selection_{k}": v for k, v in info.items()})
-    write_dataset(ds, out, config=config, seed=args.seed, contract=contracts.NOISE_BREAKDOWN)
+    write_dataset(ds, out, config=config, seed=noise.seed, contract=contracts.NOISE_BREAKDOWN)
     for name in ds.component.values:
         row = ds.sel(component=name)
         print(f"{name:>8}: " + "  ".join(f"{s:g}:{r:.0%}" for s, r in zip(row.noise_scale.values, row.success_rate.values)))

@@ -59,7 +59,7 @@ import numpy as np
 import xarray as xr
 
 from .. import contracts
-from ..cli import UsageError, check_seed, load_workflow_config, writable_output
+from ..cli import UsageError, load_workflow_config, writable_output
 from ..io import write_dataset
 from .noise import condition_duplets, load_chosen_genotype, round_robin_trials
 
@@ -598,12 +598,12 @@ def _pct(x):
 
 
 def traces_arguments(p):
+    from .. import stages
+
     p.add_argument("--selection", required=True, help="selection.nc holding the chosen genotype")
     p.add_argument("--out", required=True, help="traces.nc to write")
-    p.add_argument("--trials", required=True, type=int, help="trials, half asymmetric and half symmetric")
-    p.add_argument("--seed", required=True, type=int)
     p.add_argument("--noise-scale", type=float, default=1.0)
-    p.add_argument("--workflow-config", default=None)
+    stages.add_options(p, stages.PhasesConfig)
     return run_traces
 
 
@@ -624,18 +624,17 @@ def figures_arguments(f):
 
 
 def run_traces(args):
-    if args.trials < 2:
-        raise UsageError(f"--trials must be at least 2 (half asymmetric, half symmetric), got {args.trials}")
-    check_seed(args.seed)
+    from .. import stages
+
+    (phases,), config = stages.from_args(args, stages.PhasesConfig)  # the schema: trials >= 2
     if not np.isfinite(args.noise_scale) or args.noise_scale < 0:
         raise UsageError(f"--noise-scale must be a finite number >= 0, got {args.noise_scale}")
     out = writable_output(args.out)
-    config = load_workflow_config(args.workflow_config)
     genotype, info = load_chosen_genotype(args.selection)
-    ds = record_traces(genotype, args.trials, args.seed, args.noise_scale)
+    ds = record_traces(genotype, phases.trials, phases.seed, args.noise_scale)
     ds.attrs.update({f"selection_{k}": v for k, v in info.items()})
     set_encoding(ds, compression_encoding(ds))
-    write_dataset(ds, out, config=config, seed=args.seed, contract=contracts.TRACES)
+    write_dataset(ds, out, config=config, seed=phases.seed, contract=contracts.TRACES)
     size = out.stat().st_size
     print(f"wrote {out}: {ds.sizes['trial']} trials, {size / 2**20:.2f} MiB "
           f"({ds.nbytes / 2**20:.1f} MiB uncompressed); {int((ds.gripper >= 0).sum())} successful")

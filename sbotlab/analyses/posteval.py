@@ -26,7 +26,7 @@ import numpy as np
 import xarray as xr
 
 from .. import contracts, paper
-from ..cli import UsageError, check_positive, load_workflow_config, writable_output
+from ..cli import UsageError, check_positive, writable_output
 from ..io import write_dataset
 from . import roles
 
@@ -241,26 +241,26 @@ def snapshot_dataset(genotype, seed: int = 5005, theta_n: int = paper.POSTEVAL_T
 # -------------------------------------------------------------------- CLI
 
 
-def _add_common(p, trials_default):
+def _add_common(p):
     p.add_argument("--selection", required=True, help="selection.nc with the chosen genotype")
     p.add_argument("--out", required=True, help="dataset to write")
-    p.add_argument("--theta-n", type=int, default=paper.POSTEVAL_THETA_N)
-    p.add_argument("--trials-per-duplet", type=int, default=trials_default)
     p.add_argument("--noise-scale", type=float, default=1.0)
-    p.add_argument("--max-collisions", type=int, default=POSTEVAL_MAX_COLLISIONS,
-                   help="a trial ends at this many penalised collisions (post-evaluation: 1, no recovery)")
-    p.add_argument("--workflow-config", default=None, help="resolved workflow config, for provenance")
 
 
 def posteval_arguments(p):
-    _add_common(p, paper.POSTEVAL_TRIALS_PER_DUPLET)
-    p.add_argument("--seed", type=int, default=2002)
+    from .. import stages
+
+    _add_common(p)
+    stages.add_options(p, stages.PostevalConfig)
     return run_posteval
 
 
 def snapshots_arguments(s):
-    _add_common(s, 4)
-    s.add_argument("--seed", type=int, default=5005)
+    from .. import stages
+
+    _add_common(s)
+    s.add_argument("--theta-n", type=int, default=paper.POSTEVAL_THETA_N, help="trials start from the duplets of Theta_n")
+    stages.add_options(s, stages.SnapshotsConfig, stages.uses(stages.PostevalConfig, "max_collisions"))
     return run_snapshots
 
 
@@ -272,23 +272,25 @@ def _selection_attrs(sel: xr.Dataset) -> dict:
     }
 
 
-def _run(args, build, contract) -> xr.Dataset:
-    """Check the options, open the selection, build the dataset and write it under its ``contract``."""
-    check_positive(args, "theta_n", "trials_per_duplet", "max_collisions")
+def _run(args, config: dict, seed: int, build, contract) -> xr.Dataset:
+    """Open the selection, build the dataset and write it under its ``contract`` (``config`` embedded)."""
     if not np.isfinite(args.noise_scale) or args.noise_scale < 0:
         raise UsageError(f"--noise-scale must be a finite number >= 0, got {args.noise_scale}")
     out = writable_output(args.out)
-    config = load_workflow_config(args.workflow_config)
     sel = contracts.load_selection(args.selection)
     ds = build(contracts.chosen_genotype(sel, f"dataset {args.selection}"))
     ds.attrs.update(_selection_attrs(sel))
-    write_dataset(ds, out, config=config, seed=args.seed, contract=contract)
+    write_dataset(ds, out, config=config, seed=seed, contract=contract)
     return ds
 
 
 def run_posteval(args) -> int:
-    ds = _run(args, lambda g: posteval_dataset(g, args.theta_n, args.trials_per_duplet, args.seed,
-                                               args.noise_scale, args.max_collisions), contracts.POSTEVAL)
+    from .. import stages
+
+    (post,), config = stages.from_args(args, stages.PostevalConfig)
+    ds = _run(args, config, post.seed, lambda g: posteval_dataset(g, post.theta_n, post.trials_per_duplet, post.seed,
+                                                                  args.noise_scale, post.max_collisions),
+              contracts.POSTEVAL)
     sym = ds["symmetric"].values
     print(
         f"posteval: {ds.sizes['duplet']} duplets x {ds.sizes['trial']} trials; success rate "
@@ -300,8 +302,14 @@ def run_posteval(args) -> int:
 
 
 def run_snapshots(args) -> int:
-    ds = _run(args, lambda g: snapshot_dataset(g, args.seed, args.theta_n, args.trials_per_duplet,
-                                               args.noise_scale, args.max_collisions), contracts.SNAPSHOTS)
+    from .. import stages
+
+    (snap, post), config = stages.from_args(args, stages.SnapshotsConfig,
+                                            stages.uses(stages.PostevalConfig, "max_collisions"))
+    check_positive(args, "theta_n")
+    ds = _run(args, config, snap.seed, lambda g: snapshot_dataset(g, snap.seed, args.theta_n, snap.trials_per_duplet,
+                                                                  args.noise_scale, post.max_collisions),
+              contracts.SNAPSHOTS)
     print(
         f"snapshots: {ds.attrs['n_recorded_success']} of {ds.attrs['n_recorded']} recorded trials succeeded; "
         f"kept {list(ds['example'].values)}"

@@ -49,7 +49,7 @@ import numpy as np
 import xarray as xr
 
 from .. import contracts, evaluate, orientations, paper, protocol
-from ..cli import UsageError, check_seed, load_workflow_config, writable_output
+from ..cli import UsageError, writable_output
 from ..io import write_dataset
 from .noise import load_chosen_genotype
 from .phases import PhaseRule, oscillating, turning_rate
@@ -405,24 +405,23 @@ def sweep_summary(ds: xr.Dataset) -> dict:
 
 
 def robot_tests_arguments(p):
+    from .. import stages
+
     p.add_argument("--selection", required=True, help="selection.nc holding the chosen genotype")
     p.add_argument("--out", required=True, help="robot_tests.nc to write")
-    p.add_argument("--workflow-config", required=True,
-                   help="resolved workflow config: its robot_tests section sets the conditions, profiles and sweep")
+    stages.add_options(p, stages.RobotTestsConfig)
     return run
 
 
 def run(args):
+    from .. import stages
+
+    (rt,), config = stages.from_args(args, stages.RobotTestsConfig)
     out = writable_output(args.out)
-    config = load_workflow_config(args.workflow_config)
-    cfg = config.get("robot_tests")
-    if not cfg:
-        raise UsageError(f"{args.workflow_config} has no robot_tests section")
-    check_seed(cfg["seed"], "robot_tests.seed")
     genotype, info = load_chosen_genotype(args.selection)
-    ds = robot_tests(genotype, cfg, int(cfg["seed"]))
+    ds = robot_tests(genotype, rt.section(), rt.seed)
     ds.attrs.update({f"selection_{k}": v for k, v in info.items()})
-    write_dataset(ds, out, config=config, seed=int(cfg["seed"]), contract=contracts.ROBOT_TESTS)
+    write_dataset(ds, out, config=config, seed=rt.seed, contract=contracts.ROBOT_TESTS)
     for row in table(ds):
         n = row["trials"]
         print(f"{row['condition']:>8}: 1st {row['1st']}/{n}, 2nd {row['2nd']}, 3rd {row['3rd']}, later {row['later']}, "

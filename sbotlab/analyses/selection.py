@@ -551,22 +551,13 @@ def merge_chunks(evo: xr.Dataset, chunk_list, names=None) -> xr.Dataset:
 def chunk_arguments(p):
     p.add_argument("--evolution", required=True, help="evolution.nc (combined runs)")
     p.add_argument("--out", required=True, help="chunk dataset to write")
-    p.add_argument("--chunk", type=int, required=True, help="chunk index, 0-based")
-    p.add_argument("--chunks", type=int, required=True, help="number of chunks the pool is split into")
-    p.add_argument("--first-generation", type=int, default=paper.POOL_FIRST_GENERATION)
-    p.add_argument("--stride", type=int, default=1)
-    p.add_argument("--theta-n", type=int, default=paper.SELECTION_THETA_N)
-    p.add_argument("--trials-per-duplet", type=int, default=paper.SELECTION_TRIALS_PER_DUPLET)
-    p.add_argument("--seed", type=int, default=1001)
+    p.add_argument("--chunk", type=int, required=True, help="chunk index, 0-based, below the selection's chunks")
     p.add_argument("--noise-scale", type=float, default=1.0)
     p.add_argument("--max-collisions", type=int, default=paper.MAX_COLLISIONS,
                    help="a trial ends at this many penalised collisions (section 5: 20)")
-    p.add_argument("--method", choices=METHODS, default="exhaustive",
-                   help="racing: drop members whose upper bound falls below the best lower bound; exhaustive: "
-                        "every member on every trial (the paper)")
-    p.add_argument("--race-first", type=int, default=1, help="racing: repeats per duplet in the first slice")
-    p.add_argument("--race-z", type=float, default=3.0, help="racing: confidence bounds at mean +- z standard errors")
-    p.add_argument("--workflow-config", default=None, help="resolved workflow config, for provenance")
+    from .. import stages  # here, not at the top: the workflow imports this module while parsing, without JAX
+
+    stages.add_options(p, stages.SelectionConfig)
     return run_chunk
 
 
@@ -579,26 +570,24 @@ def merge_arguments(m):
 
 
 def run_chunk(args) -> int:
-    if args.chunks < 1:
-        raise UsageError(f"--chunks must be >= 1, got {args.chunks}")
-    if not 0 <= args.chunk < args.chunks:
-        raise UsageError(f"--chunk must be in 0..{args.chunks - 1}, got {args.chunk}")
-    if not (np.isfinite(args.race_z) and args.race_z >= 0):
-        raise UsageError(f"--race-z must be a finite number >= 0, got {args.race_z}")
-    check_positive(args, "stride", "theta_n", "trials_per_duplet", "max_collisions", "race_first")
-    if args.first_generation < 0:
-        raise UsageError(f"--first-generation must be >= 0, got {args.first_generation}")
+    from .. import stages
+
+    (sel,), config = stages.from_args(args, stages.SelectionConfig)
+    if not 0 <= args.chunk < sel.chunks:
+        raise UsageError(f"--chunk must be in 0..{sel.chunks - 1}, got {args.chunk}")
+    check_positive(args, "max_collisions")
+    if not (np.isfinite(args.noise_scale) and args.noise_scale >= 0):
+        raise UsageError(f"--noise-scale must be a finite number >= 0, got {args.noise_scale}")
     out = writable_output(args.out)
-    config = load_workflow_config(args.workflow_config)
     evo = check_evolution(contracts.load_evolution(args.evolution, load=False), args.evolution)
-    ds = chunk_dataset(evo, args.chunk, args.chunks, args.first_generation, args.stride, args.theta_n,
-                       args.trials_per_duplet, args.seed, args.noise_scale, args.max_collisions,
-                       args.method, args.race_first, args.race_z)
-    write_dataset(ds, out, config=config, seed=args.seed, contract=contracts.SELECTION_CHUNK)
+    ds = chunk_dataset(evo, args.chunk, sel.chunks, sel.first_generation, sel.stride, sel.theta_n,
+                       sel.trials_per_duplet, sel.seed, args.noise_scale, args.max_collisions,
+                       sel.method, sel.race_first, sel.race_z)
+    write_dataset(ds, out, config=config, seed=sel.seed, contract=contracts.SELECTION_CHUNK)
     n = ds.sizes["member"]
-    print(f"chunk {args.chunk}/{args.chunks}: {n} of {ds.attrs['pool_size']} pool members x {ds.attrs['n_trials']} "
+    print(f"chunk {args.chunk}/{sel.chunks}: {n} of {ds.attrs['pool_size']} pool members x {ds.attrs['n_trials']} "
           f"trials in {ds.attrs['eval_seconds']:.1f} s ({ds.attrs['seconds_per_member']:.3f} s per member; "
-          f"{ds.attrs['machine']}); fallback_used={ds.attrs['fallback_used']}; {args.method}: "
+          f"{ds.attrs['machine']}); fallback_used={ds.attrs['fallback_used']}; {sel.method}: "
           f"{int((ds['dropped_round'] >= 0).sum())} dropped, {int(ds['trials_evaluated'].sum())} member-trials run")
     return 0
 

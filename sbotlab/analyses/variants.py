@@ -21,8 +21,9 @@ import numpy as np
 import xarray as xr
 
 from .. import contracts
-from ..cli import check_positive, load_workflow_config, writable_output
+from ..cli import UsageError, load_workflow_config, writable_output
 from ..io import DatasetError, write_dataset
+from ..variants import BASELINE
 
 Z95 = 1.959963984540054
 TIE_LEVEL = 0.95
@@ -234,23 +235,23 @@ def summary_dataset(data_dir, names, descriptions=None) -> xr.Dataset:
 
 
 def pool_roles_arguments(p):
+    from .. import stages
+
     p.add_argument("--selection", required=True)
     p.add_argument("--evolution", required=True)
     p.add_argument("--out", required=True)
-    p.add_argument("--top", type=int, required=True, help="pool members to post-evaluate (the chosen one first)")
-    p.add_argument("--theta-n", type=int, required=True)
-    p.add_argument("--trials-per-duplet", type=int, required=True)
-    p.add_argument("--seed", type=int, required=True)
-    p.add_argument("--max-collisions", type=int, required=True)
-    p.add_argument("--workflow-config", default=None)
+    stages.add_options(p, stages.PoolRolesConfig, stages.PostevalConfig)  # the post-evaluation's trials
     return _run_pool_roles
 
 
 def summary_arguments(s):
+    from .. import stages
+
     s.add_argument("--data", required=True, help="data/<scale>")
-    s.add_argument("--names", nargs="+", required=True, help="'baseline' and the variant names")
+    s.add_argument("--names", nargs="+", default=None,
+                   help="'baseline' and the variant names (default: 'baseline' and the config's variants)")
     s.add_argument("--out", required=True)
-    s.add_argument("--workflow-config", default=None)
+    stages.add_options(s)
     return _run_summary
 
 
@@ -262,27 +263,34 @@ def figure_arguments(f):
 
 
 def _run_pool_roles(args):
-    check_positive(args, "top", "theta_n", "trials_per_duplet", "max_collisions", what="must be a positive integer")
+    from .. import stages
+
+    (roles, post), config = stages.from_args(args, stages.PoolRolesConfig, stages.PostevalConfig)
     out = writable_output(args.out)
-    config = load_workflow_config(args.workflow_config)
     sel = contracts.load_selection(args.selection)
     evo = contracts.load_evolution(args.evolution)
-    ds = pool_roles(sel, evo, args.top, args.theta_n, args.trials_per_duplet, args.seed, args.max_collisions)
-    write_dataset(ds, out, config=config, seed=args.seed, contract=contracts.POOL_ROLES)
+    ds = pool_roles(sel, evo, roles.top, post.theta_n, post.trials_per_duplet, post.seed, post.max_collisions)
+    write_dataset(ds, out, config=config, seed=post.seed, contract=contracts.POOL_ROLES)
     print(f"{int(ds.tied.sum())} of {ds.sizes['rank']} top members tied with the chosen one; asymmetric role ratios "
           + ", ".join(f"{v:.0%}" for v in ds.role_ratio_asym.values))
     return 0
 
 
 def _run_summary(args):
+    from .. import stages
+
+    _, config = stages.from_args(args)
+    try:
+        names = args.names or [BASELINE, *stages.VariantsConfig.from_config(config).names]
+    except ValueError as exc:  # a bad variant name or key
+        raise UsageError(str(exc)) from exc
     out = writable_output(args.out)
-    config = load_workflow_config(args.workflow_config)
     descriptions = {"baseline": "this reconstruction's defaults"}
-    for name in args.names:
+    for name in names:
         path = Path(args.data) / "variants" / name / "config.json"
         if name != "baseline" and path.exists():
             descriptions[name] = json.loads(path.read_text()).get("variant", {}).get("description", "")
-    ds = summary_dataset(args.data, args.names, descriptions)
+    ds = summary_dataset(args.data, names, descriptions)
     write_dataset(ds, out, config=config, contract=contracts.VARIANTS_SUMMARY)
     print(f"wrote {out}")
     return 0

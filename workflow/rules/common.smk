@@ -1,8 +1,9 @@
 # Shared by every stage: the resolved and checked config, paths, the job
-# environment, the helpers of the Snakefile's own rules, the command-line
-# options of a stage from its config section, and the reconstruction
-# variants' input and parameter functions (workflow/rules/variants.smk).
-# Functions only, no rules.
+# environment, the helpers of the Snakefile's own rules, the settings a job
+# reads (kept in its params), and the reconstruction variants' input and
+# parameter functions (workflow/rules/variants.smk).  Functions only, no rules.
+# A job's command reads its settings from the config file (sbotlab/stages.py);
+# a rule passes that file and paths only.
 import json
 import os
 import shlex
@@ -12,6 +13,7 @@ from types import SimpleNamespace
 
 from snakemake.utils import validate
 
+from sbotlab.config import BATCH_EVOLUTION_KEYS
 from sbotlab.config import check as check_config
 from sbotlab.config import checkpoint_tag
 from sbotlab.config import resolve as resolve_config
@@ -85,19 +87,22 @@ def every_named_file():
     return files
 
 
-def evolve_knobs(evo):
-    """The `sbotlab evolve` options for an evolution config section."""
-    return " ".join(
-        f"--{k.replace('_', '-')} {evo[k]}"
-        for k in ("generations", "population", "n_parents", "copies", "mutation_rate",
-                  "mutation_sigma", "theta_n", "trials_per_duplet", "noise_scale", "checkpoint_every")
-    )
+def settings(**sections):
+    """A job's settings as one params value: each job reads them from the config file, and Snakemake
+    re-runs the job when this text changes, so it holds exactly what the job uses (the sections, or
+    parts of them, passed here)."""
+    return json.dumps(sections, sort_keys=True)
+
+
+def run_settings(evo):
+    """The evolution settings one run depends on: not how many runs there are, nor how they are scheduled."""
+    return settings(evolution={k: v for k, v in evo.items() if k not in BATCH_EVOLUTION_KEYS})
 
 
 # One job evolving all runs of an evolution section (evolution.batch_runs: true).
 EVOLVE_RUNS_SHELL = (
     "{params.sbotlab} evolve --seed {params.seeds} --out {output} --checkpoint {params.checkpoints} "
-    "{params.knobs} --no-progress --workflow-config {params.config_json} > {log} 2>&1"
+    "--no-progress --workflow-config {params.config_json} > {log} 2>&1"
 )
 
 
@@ -108,12 +113,6 @@ def evolve_runs_resources(evo):
     """
     runs = int(evo["runs"])
     return {"runtime": max(10, int(runs * evo["generations"] * 0.6 / 60 * 2)), "mem_mb": 2000}
-
-
-def select_knobs(sel):
-    """The `sbotlab select-chunk` options for a selection config section."""
-    return " ".join(f"--{k.replace('_', '-')} {sel[k]}" for k in ("first_generation", "stride", "theta_n", "trials_per_duplet", "seed",
-                                                          "method", "race_first", "race_z"))
 
 
 def validate_variant(cfg):
@@ -150,8 +149,4 @@ def variant_chunks(wc):
 
 
 def noise_params():
-    return variant_params(
-        levels=lambda wc: " ".join(str(v) for v in variant_cfg(wc)["noise"]["levels"]),
-        trials=lambda wc: variant_cfg(wc)["noise"]["trials"],
-        seed=lambda wc: variant_cfg(wc)["noise"]["seed"],
-    )
+    return variant_params(settings=lambda wc: settings(noise=variant_cfg(wc)["noise"]))

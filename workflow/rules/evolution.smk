@@ -19,7 +19,7 @@ rule evolve:
         f"{BENCH}/evolve/run{{seed}}.tsv"
     params:
         **COMMON,
-        knobs=evolve_knobs(EVO),
+        settings=run_settings(EVO),
         checkpoint=f"{DATA}/checkpoints/run{{seed}}-{checkpoint_tag(EVO)}.nc",
     wildcard_constraints:
         seed=r"\d+",
@@ -31,7 +31,7 @@ rule evolve:
         mem_mb=2000,
     shell:
         "{params.sbotlab} evolve --seed {wildcards.seed} --out {output} --checkpoint {params.checkpoint} "
-        "{params.knobs} --no-progress --workflow-config {params.config_json} > {log} 2>&1"
+        "--no-progress --workflow-config {params.config_json} > {log} 2>&1"
 
 
 if EVO["batch_runs"]:
@@ -47,7 +47,7 @@ if EVO["batch_runs"]:
             f"{BENCH}/evolve/runs.tsv"
         params:
             **COMMON,
-            knobs=evolve_knobs(EVO),
+            settings=run_settings(EVO),
             seeds=" ".join(map(str, RUN_SEEDS)),
             checkpoints=" ".join(f"{DATA}/checkpoints/run{s}-{checkpoint_tag(EVO)}.nc" for s in RUN_SEEDS),
         threads: 1

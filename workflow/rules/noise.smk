@@ -15,9 +15,7 @@ rule noise_sweep:
         f"{BENCH}/noise_sweep.tsv"
     params:
         **COMMON,
-        levels=" ".join(str(v) for v in NOISE["levels"]),
-        trials=NOISE["trials"],
-        seed=NOISE["seed"],
+        settings=settings(noise=NOISE),
     threads: 1
     conda:
         conda_env
@@ -26,8 +24,8 @@ rule noise_sweep:
         runtime=lambda wc: max(10, int(len(NOISE["levels"]) * 3 * NOISE["trials"] / 2000)),
         mem_mb=3000,
     shell:
-        "{params.sbotlab} noise-sweep --selection {input.selection} --out {output} --levels {params.levels} "
-        "--trials {params.trials} --seed {params.seed} --workflow-config {params.config_json} > {log} 2>&1"
+        "{params.sbotlab} noise-sweep --selection {input.selection} --out {output} "
+        "--workflow-config {params.config_json} > {log} 2>&1"
 
 
 rule noise_figure:
@@ -66,9 +64,7 @@ rule noise_breakdown:
         f"{BENCH}/noise_breakdown.tsv"
     params:
         **COMMON,
-        levels=" ".join(str(v) for v in NOISE["levels"]),
-        trials=NOISE["trials"],
-        seed=NOISE["seed"],
+        settings=settings(noise=NOISE),
     threads: 1
     conda:
         conda_env
@@ -76,8 +72,8 @@ rule noise_breakdown:
         runtime=lambda wc: max(10, int(len(NOISE["levels"]) * 4 * NOISE["trials"] / 2000)),
         mem_mb=3000,
     shell:
-        "{params.sbotlab} noise-breakdown --selection {input.selection} --out {output} --levels {params.levels} "
-        "--trials {params.trials} --seed {params.seed} --workflow-config {params.config_json} > {log} 2>&1"
+        "{params.sbotlab} noise-breakdown --selection {input.selection} --out {output} "
+        "--workflow-config {params.config_json} > {log} 2>&1"
 
 
 ALL_TARGETS.append(f"{DATA}/noise_breakdown.nc")

@@ -15,8 +15,7 @@ rule traces:
         f"{BENCH}/traces.tsv"
     params:
         **COMMON,
-        trials=PHASES_CFG["trials"],
-        seed=PHASES_CFG["seed"],
+        settings=settings(phases=PHASES_CFG),
     threads: 1
     conda:
         conda_env
@@ -24,8 +23,8 @@ rule traces:
         runtime=lambda wc: max(10, int(PHASES_CFG["trials"] / 50)),
         mem_mb=lambda wc: max(2000, int(PHASES_CFG["trials"] * 1.5)),
     shell:
-        "{params.sbotlab} traces --selection {input.selection} --out {output} --trials {params.trials} "
-        "--seed {params.seed} --workflow-config {params.config_json} > {log} 2>&1"
+        "{params.sbotlab} traces --selection {input.selection} --out {output} "
+        "--workflow-config {params.config_json} > {log} 2>&1"
 
 
 rule phases:

@@ -16,10 +16,7 @@ rule posteval:
         f"{BENCH}/posteval/posteval.tsv"
     params:
         **COMMON,
-        theta_n=POSTEVAL["theta_n"],
-        trials=POSTEVAL["trials_per_duplet"],
-        max_collisions=POSTEVAL["max_collisions"],
-        seed=POSTEVAL["seed"],
+        settings=settings(posteval=POSTEVAL),
     threads: 1
     conda:
         conda_env
@@ -28,8 +25,7 @@ rule posteval:
         runtime=lambda wc: max(10, int(POSTEVAL["theta_n"] ** 2 * POSTEVAL["trials_per_duplet"] * 3e-4 / 60 * 2) + 5),
         mem_mb=3000,
     shell:
-        "{params.sbotlab} posteval --selection {input.selection} --out {output} --theta-n {params.theta_n} "
-        "--trials-per-duplet {params.trials} --max-collisions {params.max_collisions} --seed {params.seed} "
+        "{params.sbotlab} posteval --selection {input.selection} --out {output} "
         "--workflow-config {params.config_json} > {log} 2>&1"
 
 
@@ -44,9 +40,7 @@ rule snapshots:
         f"{BENCH}/posteval/snapshots.tsv"
     params:
         **COMMON,
-        seed=config["snapshots"]["seed"],
-        trials=config["snapshots"]["trials_per_duplet"],
-        max_collisions=POSTEVAL["max_collisions"],
+        settings=settings(snapshots=config["snapshots"], posteval={"max_collisions": POSTEVAL["max_collisions"]}),
     threads: 1
     conda:
         conda_env
@@ -54,8 +48,8 @@ rule snapshots:
         runtime=10,
         mem_mb=2000,
     shell:
-        "{params.sbotlab} snapshots --selection {input.selection} --out {output} --seed {params.seed} "
-        "--trials-per-duplet {params.trials} --max-collisions {params.max_collisions} --workflow-config {params.config_json} > {log} 2>&1"
+        "{params.sbotlab} snapshots --selection {input.selection} --out {output} "
+        "--workflow-config {params.config_json} > {log} 2>&1"
 
 
 rule posteval_figure:

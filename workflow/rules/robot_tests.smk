@@ -16,6 +16,7 @@ rule robot_tests:
         f"{BENCH}/robot_tests.tsv"
     params:
         **COMMON,
+        settings=settings(robot_tests=ROBOT_TESTS),
     threads: 1
     conda:
         conda_env

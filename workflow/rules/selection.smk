@@ -21,8 +21,7 @@ rule select_chunk:
         f"{BENCH}/selection/chunk{{k}}.tsv"
     params:
         **COMMON,
-        chunks=SEL["chunks"],
-        knobs=select_knobs(SEL),
+        settings=settings(selection=SEL),
     wildcard_constraints:
         k=r"\d+",
     threads: 1
@@ -33,7 +32,7 @@ rule select_chunk:
         mem_mb=2000,
     shell:
         "{params.sbotlab} select-chunk --evolution {input.evolution} --out {output} --chunk {wildcards.k} "
-        "--chunks {params.chunks} {params.knobs} --workflow-config {params.config_json} > {log} 2>&1"
+        "--workflow-config {params.config_json} > {log} 2>&1"
 
 
 rule select_merge:

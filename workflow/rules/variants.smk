@@ -19,11 +19,7 @@ rule pool_roles:
         f"{BENCH}/pool_roles.tsv"
     params:
         **COMMON,
-        top=config["pool_roles"]["top"],
-        theta_n=POSTEVAL["theta_n"],
-        trials=POSTEVAL["trials_per_duplet"],
-        max_collisions=POSTEVAL["max_collisions"],
-        seed=POSTEVAL["seed"],
+        settings=settings(pool_roles=config["pool_roles"], posteval=POSTEVAL),
     threads: 1
     conda:
         conda_env
@@ -32,8 +28,7 @@ rule pool_roles:
         mem_mb=3000,
     shell:
         "{params.sbotlab} pool-roles --selection {input.selection} --evolution {input.evolution} --out {output} "
-        "--top {params.top} --theta-n {params.theta_n} --trials-per-duplet {params.trials} "
-        "--max-collisions {params.max_collisions} --seed {params.seed} --workflow-config {params.config_json} > {log} 2>&1"
+        "--workflow-config {params.config_json} > {log} 2>&1"
 
 
 # Every variant is resolved and validated here, at parse time: a bad name or key stops before any job.
@@ -63,7 +58,7 @@ use rule evolve as variant_evolve with:
         f"{VBENCH}/evolve/run{{seed}}.tsv"
     params:
         **variant_params(
-            knobs=lambda wc: evolve_knobs(variant_cfg(wc)["evolution"]),
+            settings=lambda wc: run_settings(variant_cfg(wc)["evolution"]),
             checkpoint=variant_checkpoint,
         ),
     resources:
@@ -90,7 +85,7 @@ for _name in BATCHED_VARIANTS:
         params:
             sbotlab=variant_params()["sbotlab"](_wc[0]),
             config_json=variant_params()["config_json"](_wc[0]),
-            knobs=evolve_knobs(VARIANTS[_name]["evolution"]),
+            settings=run_settings(VARIANTS[_name]["evolution"]),
             seeds=" ".join(str(wc.seed) for wc in _wc),
             checkpoints=" ".join(variant_checkpoint(wc) for wc in _wc),
         threads: 1
@@ -125,10 +120,7 @@ use rule select_chunk as variant_select_chunk with:
     benchmark:
         f"{VBENCH}/selection/chunk{{k}}.tsv"
     params:
-        **variant_params(
-            chunks=lambda wc: variant_cfg(wc)["selection"]["chunks"],
-            knobs=lambda wc: select_knobs(variant_cfg(wc)["selection"]),
-        ),
+        **variant_params(settings=lambda wc: settings(selection=variant_cfg(wc)["selection"])),
     resources:
         runtime=lambda wc: chunk_runtime_minutes(variant_cfg(wc)),
         mem_mb=2000,
@@ -158,12 +150,7 @@ use rule posteval as variant_posteval with:
     benchmark:
         f"{VBENCH}/posteval.tsv"
     params:
-        **variant_params(
-            theta_n=lambda wc: variant_cfg(wc)["posteval"]["theta_n"],
-            trials=lambda wc: variant_cfg(wc)["posteval"]["trials_per_duplet"],
-            max_collisions=lambda wc: variant_cfg(wc)["posteval"]["max_collisions"],
-            seed=lambda wc: variant_cfg(wc)["posteval"]["seed"],
-        ),
+        **variant_params(settings=lambda wc: settings(posteval=variant_cfg(wc)["posteval"])),
 
 
 use rule noise_sweep as variant_noise_sweep with:
@@ -202,10 +189,7 @@ use rule traces as variant_traces with:
     benchmark:
         f"{VBENCH}/traces.tsv"
     params:
-        **variant_params(
-            trials=lambda wc: variant_cfg(wc)["phases"]["trials"],
-            seed=lambda wc: variant_cfg(wc)["phases"]["seed"],
-        ),
+        **variant_params(settings=lambda wc: settings(phases=variant_cfg(wc)["phases"])),
 
 
 use rule phases as variant_phases with:
@@ -233,11 +217,7 @@ use rule pool_roles as variant_pool_roles with:
         f"{VBENCH}/pool_roles.tsv"
     params:
         **variant_params(
-            top=lambda wc: variant_cfg(wc)["pool_roles"]["top"],
-            theta_n=lambda wc: variant_cfg(wc)["posteval"]["theta_n"],
-            trials=lambda wc: variant_cfg(wc)["posteval"]["trials_per_duplet"],
-            max_collisions=lambda wc: variant_cfg(wc)["posteval"]["max_collisions"],
-            seed=lambda wc: variant_cfg(wc)["posteval"]["seed"],
+            settings=lambda wc: settings(pool_roles=variant_cfg(wc)["pool_roles"], posteval=variant_cfg(wc)["posteval"])
         ),
 
 
@@ -258,7 +238,7 @@ rule variants_summary:
     params:
         **COMMON,
         data=lambda wc, output: str(Path(output[0]).parent),
-        names=" ".join(["baseline", *VARIANT_NAMES]),
+        names=" ".join(["baseline", *VARIANT_NAMES]),  # what the job reads from the config
     threads: 1
     conda:
         conda_env
@@ -266,7 +246,7 @@ rule variants_summary:
         runtime=10,
         mem_mb=3000,
     shell:
-        "{params.sbotlab} variants-summary --data {params.data} --names {params.names} --out {output} "
+        "{params.sbotlab} variants-summary --data {params.data} --out {output} "
         "--workflow-config {params.config_json} > {log} 2>&1"
 
 

@@ -108,7 +108,7 @@ properties:
     additionalProperties: false
     required: [trials, seed]
     properties:
-      trials: {$ref: "#/$defs/count"}
+      trials: {type: integer, minimum: 2, description: "traced trials, half asymmetric and half symmetric"}
       seed: {$ref: "#/$defs/seed"}
   snapshots:
     type: object
