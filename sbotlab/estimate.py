@@ -40,7 +40,6 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
 
 from . import paper
 from .cli import UsageError, check_positive

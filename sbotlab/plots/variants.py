@@ -1,7 +1,6 @@
 """The sensitivity study's figure: symmetric success against noise, one line per variant."""
 from __future__ import annotations
 
-import numpy as np
 
 from .. import paper
 from .common import PAGE_WIDTH_IN, PALETTE, PAPER_STYLE, SMALL_PT, fit_to_page, scale_caption
