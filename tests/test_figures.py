@@ -84,7 +84,9 @@ def test_readme_figure_map_is_the_table():
         assert rule == ("animation" if spec.is_animation else "figure"), figure_id
         assert output == ", ".join(figures.output_files(figure_id)), figure_id
         module, _, name = analysis.rpartition(".")
-        assert callable(cli.resolve(f"{module}:{name}")), f"{figure_id}: {analysis}"
+        function = cli.resolve(f"{module}:{name}")
+        # the module that defines it, not one that imports it: the map is the way to the code
+        assert callable(function) and function.__module__ == module, f"{figure_id}: {analysis}"
     for row in rows:  # figures drawn only in the book: their function exists
         if row[1] == "-":
             module, _, name = row[4].rpartition(".")
