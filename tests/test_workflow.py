@@ -58,29 +58,37 @@ def test_lint_is_clean(clone):
     assert "Lints for" not in proc.stdout + proc.stderr, (proc.stdout + proc.stderr)[-4000:]
 
 
-def _planned_commands(root, *args) -> list[str]:
-    """The shell command of every job of a forced dry run at the test scale (snakemake -n -p)."""
-    out = snakemake(root, "-n", "-p", "--forceall", "--cores", "1", *args, "--config", "scale=test", timeout=300).stdout
-    return [line.strip().removeprefix("Shell command:").strip() for line in out.splitlines() if " -m sbotlab" in line]
+# A job's command: the interpreter from PATH running sbotlab (a module or a command).
+JOB_COMMAND = re.compile(r"python -m sbotlab[. ]")
+
+
+def _forced_dry_run(root, *args, timeout=300) -> str:
+    """The output of a forced dry run at the test scale that prints every job's shell command (snakemake -n -p)."""
+    return snakemake(root, "-n", "-p", "--forceall", "--cores", "1", *args, "--config", "scale=test",
+                     timeout=timeout).stdout
+
+
+def _commands(dry_run: str) -> list[str]:
+    """The shell command of every job in a dry run's output that runs sbotlab."""
+    return [line.strip().removeprefix("Shell command:").strip() for line in dry_run.splitlines() if " -m sbotlab" in line]
 
 
 def test_jobs_run_the_interpreter_of_their_environment(clone):
     # "python" from PATH, never the absolute path of the interpreter running snakemake: under
     # --sdm conda a job's PATH starts with its conda environment, whose python must run the job.
-    commands = _planned_commands(clone)
+    commands = _commands(_forced_dry_run(clone))
     assert len(commands) > 20, commands
     for command in commands:
-        assert re.match(r"python -m sbotlab[. ]", command), command
+        assert JOB_COMMAND.match(command), command
 
 
 @pytest.mark.skipif(shutil.which("conda") is None and shutil.which("mamba") is None,
                     reason="no conda: --sdm conda needs conda or mamba (not installable from PyPI or Debian)")
 def test_every_job_has_its_conda_environment(clone):
-    out = snakemake(clone, "-n", "-p", "--forceall", "--cores", "1", "--sdm", "conda", "--config", "scale=test",
-                    timeout=600).stdout
+    out = _forced_dry_run(clone, "--sdm", "conda", timeout=600)
     jobs = [block for block in out.split("\nrule ")[1:] if " -m sbotlab" in block]
     assert jobs and all("conda-env:" in block for block in jobs), out[-3000:]
-    assert all(re.match(r"python -m sbotlab[. ]", c) for c in _planned_commands(clone, "--sdm", "conda"))
+    assert all(JOB_COMMAND.match(c) for c in _commands(out))
 
 
 def test_scales_write_to_their_own_folders(clone):
