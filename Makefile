@@ -23,7 +23,7 @@ reproduce: $(STAMP)
 	$(VENV)/bin/snakemake --cores 2 $(if $(SCALE),--config scale=$(SCALE)) $(SNAKEMAKE_ARGS)
 
 test: $(STAMP)
-	SBOTLAB_JAX_CACHE=$(CURDIR)/.cache/jax $(VENV)/bin/python -m pytest -q
+	SBOTLAB_JAX_CACHE=$(CURDIR)/.cache/jax $(VENV)/bin/python -m pytest -q -n auto --dist loadgroup
 
 clean-venv:
 	rm -rf $(VENV)

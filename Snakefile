@@ -50,3 +50,12 @@ rule all:
     input:
         ALL_TARGETS,
         every_named_file(),
+
+
+# Every dataset and no figure or book: on a cluster, the compute-heavy part
+# (snakemake --profile profiles/slurm datasets); the figures and the book can
+# then be made anywhere the data folder is.
+rule datasets:
+    input:
+        [f for f in [*ALL_TARGETS, *every_named_file()] if f.startswith(f"{DATA}/")],
+    localrule: True

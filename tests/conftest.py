@@ -1,10 +1,17 @@
 """Shared fixtures.  ``e2e_root`` runs the whole workflow once at the test scale.
 
-Every test that runs Snakemake is marked ``slow`` (``pytest -m "not slow"`` skips them all):
-``snakemake()`` refuses to run inside a test without the marker.
+Every test that runs Snakemake, or a pipeline command (``python -m sbotlab...``) in a process of
+its own, is marked ``slow``, so that ``pytest -m "not slow"`` runs in-process tests only: a test
+without the marker that starts one fails (``_pipeline_processes_need_the_slow_marker``).
+
+`make test` runs the suite in parallel test workers (pytest-xdist, ``-n auto --dist
+loadgroup``).  ``e2e_root`` is built once for all of them: the first worker that needs
+it builds it under a file lock, the others wait and reuse it.  The SLURM tests are
+collected first, so the longest chain (the cluster run) starts at once, beside the rest.
 """
 from __future__ import annotations
 
+import fcntl
 import os
 import shutil
 import subprocess
@@ -21,6 +28,33 @@ _RUNNING: dict = {}  # the test being set up or run
 def pytest_runtest_setup(item):
     # before the item's fixtures are made, so that a session fixture (e2e_root) sees the test that needs it
     _RUNNING["item"] = item
+
+
+def _pipeline_command(args) -> str | None:
+    """The module a command line runs with ``-m`` when it is a pipeline command (sbotlab or snakemake)."""
+    words = [str(w) for w in ([args] if isinstance(args, (str, os.PathLike)) else args)]
+    if len(words) == 1:
+        words = words[0].split()
+    for flag, module in zip(words, words[1:]):
+        if flag == "-m" and module.split(".")[0] in ("sbotlab", "snakemake"):
+            return module
+    return None
+
+
+@pytest.fixture(autouse=True)
+def _pipeline_processes_need_the_slow_marker(request, monkeypatch):
+    if request.node.get_closest_marker("slow") is not None:
+        return
+    popen_init = subprocess.Popen.__init__
+
+    def guarded(self, args, *rest, **kwargs):
+        module = _pipeline_command(args)
+        if module is not None:
+            raise AssertionError(f"{request.node.nodeid} starts 'python -m {module}' in a process of its own "
+                                 "but is not marked slow")
+        popen_init(self, args, *rest, **kwargs)
+
+    monkeypatch.setattr(subprocess.Popen, "__init__", guarded)
 
 
 def copy_worktree(dest: Path) -> Path:
@@ -54,11 +88,32 @@ def snakemake(root: Path, *args, timeout=900, check=True):
     return proc
 
 
+def pytest_collection_modifyitems(items):
+    items.sort(key=lambda item: item.get_closest_marker("slurm") is None)  # stable: slurm tests first
+
+
 @pytest.fixture(scope="session")
-def e2e_root(tmp_path_factory) -> Path:
-    """A clean copy of the project in which ``snakemake --cores 2 --config scale=test`` has run."""
-    root = copy_worktree(tmp_path_factory.mktemp("e2e") / "sbotlab")
-    snakemake(root, "--cores", "2", "--config", "scale=test")
+def e2e_root(tmp_path_factory, worker_id) -> Path:
+    """A clean copy of the project in which ``snakemake --cores 2 --config scale=test`` has run.
+
+    Shared by every test worker of the session: the folder above the workers' own base
+    folders is common to them all.
+    """
+    shared = tmp_path_factory.getbasetemp()
+    if worker_id != "master":
+        shared = shared.parent
+    root, failed = shared / "e2e" / "sbotlab", shared / "e2e.failed"
+    with open(shared / "e2e.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file closes
+        if failed.exists():
+            raise AssertionError(f"the test-scale workflow failed in another test worker:\n{failed.read_text()}")
+        if not (shared / "e2e.done").exists():
+            try:
+                snakemake(copy_worktree(root), "--cores", "2", "--config", "scale=test")
+            except BaseException as error:
+                failed.write_text(str(error))
+                raise
+            (shared / "e2e.done").write_text(str(root))
     return root
 
 

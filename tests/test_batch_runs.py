@@ -1,5 +1,4 @@
 """Batched runs (evolution.batch_runs): R runs evolved as one program equal each run evolved alone, bitwise."""
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -47,6 +46,7 @@ def test_trial_sets_in_one_batch_equal_each_set_alone():
             np.testing.assert_array_equal(raw[name], alone[name], err_msg=name)
 
 
+@pytest.mark.slow  # the test scale's whole evolution, twice
 def test_batched_runs_equal_separate_runs_at_the_test_scale(tmp_path):
     """The test scale's runs (population 100 x 40 trials: a generation of two runs fills two working batches)."""
     runs, settings = _test_scale_settings()
@@ -76,6 +76,7 @@ def test_a_batch_resumes_runs_that_stand_at_different_generations(tmp_path):
     _assert_same_files(alone, outs)
 
 
+@pytest.mark.slow  # a pipeline command in its own process
 @pytest.mark.parametrize("when", ["after_checkpoint", "during_checkpoint_write"])
 def test_batched_job_killed_and_resumed_equals_separate_runs(tmp_path, when):
     seeds = (3, 4)
@@ -105,6 +106,7 @@ def test_batched_job_killed_and_resumed_equals_separate_runs(tmp_path, when):
     assert not list(tmp_path.glob(".*.tmp")), "the resumed job clears the killed attempt's temporaries"
 
 
+@pytest.mark.slow  # a pipeline command in its own process
 @pytest.mark.parametrize(
     "args, message",
     [
@@ -135,6 +137,7 @@ def _jobs(extra=()):
     return snakemake_jobs("test", REPO, extra=extra)
 
 
+@pytest.mark.slow  # a pipeline command in its own process
 def test_dag_has_one_evolution_job_when_runs_are_batched():
     """One job for the main runs and one per variant; the default keeps one job per run."""
     test = cfg.resolve({"scale": "test"}, scales_dir=REPO / "config" / "scales")

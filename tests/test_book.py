@@ -255,6 +255,7 @@ def test_execute_runs_cells_in_the_project_root_and_keeps_stderr_out(tmp_path):
     assert "a warning" in log.read_text()
 
 
+@pytest.mark.slow  # a pipeline command in its own process
 def test_execute_fails_on_a_raising_cell_and_writes_nothing(tmp_path):
     src = notebook(tmp_path / "bad.md", "# B\n\n```{code-cell} ipython3\nraise ValueError('boom')\n```\n")
     out = tmp_path / "bad.ipynb"

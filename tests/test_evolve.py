@@ -8,7 +8,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import xarray as xr
 
 from sbotlab import contracts, evolve, io
 from settings import run_config
@@ -97,6 +96,7 @@ def _kill_when(proc, marker, timeout=120, occurrence=1):
     raise AssertionError(f"never saw {marker!r}:\n{''.join(seen)}")
 
 
+@pytest.mark.slow  # a pipeline command in its own process
 @pytest.mark.parametrize("when", ["after_checkpoint", "during_checkpoint_write"])
 def test_resume_after_sigkill_is_bitwise_identical(reference_run, tmp_path, when):
     out = tmp_path / "run.nc"
@@ -139,6 +139,7 @@ def test_checkpoint_of_other_config_is_refused(tmp_path):
         evolve.evolve(other, out, ckpt, log=lambda s: None)
 
 
+@pytest.mark.slow  # a pipeline command in its own process
 @pytest.mark.parametrize(
     "args, message",
     [
@@ -158,6 +159,7 @@ def test_cli_bad_values_exit_2(tmp_path, args, message):
     assert message in out
 
 
+@pytest.mark.slow  # a pipeline command in its own process
 def test_cli_unwritable_output_exits_2(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("not a folder")

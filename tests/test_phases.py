@@ -6,7 +6,7 @@ import pytest
 import xarray as xr
 
 from conftest import assert_figure
-from sbotlab import contracts, ctrnn, io
+from sbotlab import contracts, ctrnn
 from sbotlab.analyses import behaviour, phases, statistics
 
 DT = 0.2
@@ -296,6 +296,7 @@ def test_trace_trials_split():
     assert not np.any(np.isclose(tr.alpha[~sym], tr.beta[~sym]))
 
 
+@pytest.mark.slow  # three stages' commands end to end
 def test_cli_traces_phases_figures(tmp_path):
     from sbotlab import cli
     from test_noise import random_genotype, write_selection

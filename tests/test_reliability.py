@@ -41,6 +41,7 @@ def _one_line_error(status, out, *names):
 
 # ------------------------------------------------------------------ checkpoints: same path, extension
 
+@pytest.mark.slow  # a pipeline command in its own process
 def test_same_path_for_output_and_checkpoint_is_refused(tmp_path):
     out = tmp_path / "x.nc"
     status, text = _sbotlab("evolve", "--seed=7", "--generations=2", f"--out={out}", f"--checkpoint={out}",
@@ -107,6 +108,7 @@ def _damaged_checkpoint(src: Path, dest: Path, how: str) -> Path:
     return dest
 
 
+@pytest.mark.slow  # a pipeline command in its own process
 @pytest.mark.parametrize("how, message", [
     ("no evolution_config", "evolution_config"),
     ("no mean_fitness", "mean_fitness"),
@@ -120,6 +122,7 @@ def test_damaged_checkpoint_is_refused_with_a_message(finished_run, tmp_path, ho
     assert not (tmp_path / "run.nc").exists()
 
 
+@pytest.mark.slow  # a pipeline command in its own process
 @pytest.mark.parametrize("content", ["missing", "text", "truncated"])
 def test_digest_of_a_bad_file_is_a_message(finished_run, tmp_path, content):
     path = tmp_path / "bad.nc"
@@ -134,6 +137,7 @@ def test_digest_of_a_bad_file_is_a_message(finished_run, tmp_path, content):
         _one_line_error(proc.returncode, proc.stdout + proc.stderr, path)
 
 
+@pytest.mark.slow  # a pipeline command in its own process
 def test_broken_workflow_config_is_a_message(tmp_path):
     bad = tmp_path / "config.json"
     bad.write_text('{"scale": "test",')

@@ -4,6 +4,13 @@ tests/slurm/start-cluster.sh starts a one-node cluster (2 CPUs, no accounting
 daemon); the workflow then runs at the test scale through profiles/slurm, with
 tests/slurm/profile on top (job status from squeue).  Skipped where there is no
 sbatch, so `make test` passes on a laptop; CI installs slurm-wlm and munge.
+
+Through SLURM go the jobs that compute (target `datasets`: every dataset of the
+DAG) and one job of each other kind (a figure, a chapter).  The rest of the
+book's jobs are the same two rules with other wildcards; the local run of the
+whole DAG (``e2e_root``) builds them.  Each SLURM job here costs two Snakemake
+start-ups (the job script's and its job step's), about 4 s of CPU on these
+2-core machines, which is why the whole book is not sent through as well.
 """
 from __future__ import annotations
 
@@ -23,6 +30,7 @@ SBATCH = shutil.which("sbatch")
 on_cluster = [
     pytest.mark.slurm,
     pytest.mark.slow,
+    pytest.mark.xdist_group("slurm"),  # one test worker holds the cluster (its daemons and /etc/slurm/slurm.conf)
     pytest.mark.skipif(
         SBATCH is None,
         reason="sbatch not found: the SLURM tests need slurm-wlm and munge (as root: apt-get install slurm-wlm munge)",
@@ -31,6 +39,8 @@ on_cluster = [
 
 SLURM_DIR = REPO / "tests" / "slurm"
 PROFILE_ARGS = ("--profile", "profiles/slurm", "--profile", "tests/slurm/profile")
+# Every dataset, and one figure and one chapter job.
+TARGETS = ("datasets", "figures/test/fig5.png", "book/_executed/test/noise.ipynb")
 SUBMITTED = re.compile(r"Job (\d+) has been submitted with SLURM jobid (\d+) \(log: (.+)\)\.")
 RUN_ID = re.compile(r"SLURM run ID: (\S+)")
 
@@ -66,9 +76,9 @@ def run_snakemake(root, env, *args, timeout=1800, check=True):
     return proc
 
 
-def planned_jobs(root) -> dict[str, dict]:
+def planned_jobs(root, targets=TARGETS) -> dict[str, dict]:
     """{SLURM comment: {rule, runtime, mem_mb, threads}} for every job of a local dry run (the rules' own resources)."""
-    out = snakemake(root, "-n", "--cores", "1", "--config", "scale=test", timeout=300).stdout
+    out = snakemake(root, *targets, "-n", "--cores", "1", "--config", "scale=test", timeout=300).stdout
     jobs = {}
     for block in re.split(r"\n(?=rule \w+:\n)", out):
         head = re.match(r"rule (\w+):\n", block)
@@ -150,13 +160,14 @@ def test_profiles_combine(monkeypatch, tmp_path):
 
 
 @apply(on_cluster)
-def test_workflow_through_slurm(slurm_env, e2e_root, tmp_path_factory, capsys):
-    """Every job of the test-scale DAG goes through sbatch with its rule's runtime and memory, and the
-    datasets are bitwise those of the local `--cores 2` run."""
+def test_workflow_through_slurm(slurm_env, request, tmp_path_factory, capsys):
+    """Every job that makes a dataset of the test-scale DAG, a figure job and a chapter job go through sbatch
+    with their rule's runtime and memory, and the datasets are bitwise those of the local `--cores 2` run."""
     root = copy_worktree(tmp_path_factory.mktemp("slurm-run") / "sbotlab")
     plan = planned_jobs(root)
+    assert {"evolve", "select_chunk", "posteval", "figure", "book_notebook"} <= {job["rule"] for job in plan.values()}
     started = time.monotonic()
-    proc = run_snakemake(root, slurm_env, *PROFILE_ARGS, "--config", "scale=test")
+    proc = run_snakemake(root, slurm_env, *PROFILE_ARGS, *TARGETS, "--config", "scale=test")
     elapsed = time.monotonic() - started
     log = proc.stderr + proc.stdout
     run_id = RUN_ID.search(log).group(1)
@@ -182,7 +193,9 @@ def test_workflow_through_slurm(slurm_env, e2e_root, tmp_path_factory, capsys):
     for _, jobid, path in submitted:
         assert Path(path).is_file() and Path(path).is_relative_to(root / ".snakemake" / "slurm_logs"), path
 
-    # the same datasets as the local run, bit for bit
+    # the same datasets as the local run, bit for bit (the local run may still be building in another
+    # test worker: asked for only now, it ran beside the SLURM run)
+    e2e_root = request.getfixturevalue("e2e_root")
     local, cluster = digests(e2e_root), digests(root)
     assert cluster.keys() == local.keys()
     differ = [path for path in local if cluster[path] != local[path]]
@@ -190,13 +203,14 @@ def test_workflow_through_slurm(slurm_env, e2e_root, tmp_path_factory, capsys):
 
     rules = sorted({job["rule"] for job in plan.values()})
     with capsys.disabled():
-        print(f"\nSLURM: test-scale DAG completed through SLURM in {elapsed:.0f} s: {len(submitted)} jobs submitted "
+        print(f"\nSLURM: test-scale datasets, a figure and a chapter completed through SLURM in {elapsed:.0f} s: "
+              f"{len(submitted)} jobs submitted "
               f"({len(rules)} rules; {len(local_rules)} local: {', '.join(sorted(local_rules))}), all COMPLETED; "
               f"{len(cluster)} datasets bitwise equal to the local --cores 2 run")
 
 
 @apply(on_cluster)
-def test_cancelled_evolution_resumes(slurm_env, e2e_root, tmp_path_factory):
+def test_cancelled_evolution_resumes(slurm_env, request, tmp_path_factory):
     """An evolution job cancelled with scancel after its first checkpoint is resubmitted on the rerun,
     resumes from the checkpoint, and gives the same run as an uninterrupted one."""
     root = copy_worktree(tmp_path_factory.mktemp("slurm-cancel") / "sbotlab")
@@ -242,4 +256,4 @@ def test_cancelled_evolution_resumes(slurm_env, e2e_root, tmp_path_factory):
     assert (resumed.group(1), int(resumed.group(2))) == (str(checkpoint.relative_to(root)), 2)
     assert "generation 1/6" not in run_log and "generation 3/6" in run_log
     # the interrupted run equals the uninterrupted one of the local run, bit for bit
-    assert digests(root, target) == digests(e2e_root, target)
+    assert digests(root, target) == digests(request.getfixturevalue("e2e_root"), target)

@@ -123,6 +123,7 @@ def test_use_world_applies_under_each_call_and_resets():
         evaluate.use_world({"noise_scale": 0.5})
 
 
+@pytest.mark.slow  # a pipeline command in its own process
 @pytest.mark.parametrize("arg, message", [("{not json", "not valid JSON"), ("[1]", "JSON object"),
                                           ('{"wheel_bass": 8}', "wheel_bass")])
 def test_bad_world_option_exits_2_naming_the_problem(arg, message):
@@ -233,7 +234,6 @@ def test_variants_run_at_the_test_scale_and_the_chapter_renders_them(e2e_root):
         provenance = json.loads((data / "variants" / name / "config.json").read_text())
         assert provenance["world"] == cfg["variants"][name]["world"]
     # A variant's own settings reach its jobs: the quantised variant runs one evolutionary run.
-    import xarray as xr
 
     assert contracts.load_evolution(data / "variants" / "quantised" / "evolution.nc").sizes["run"] == 1
     # Its world is really another world: same seeds, different evolution.

@@ -101,6 +101,19 @@ def test_scales_write_to_their_own_folders(clone):
     assert "data/paper/runs/run20.nc" in paper and "run21.nc" not in paper
 
 
+def test_the_datasets_target_plans_every_dataset_and_no_figure_or_book(clone):
+    """`snakemake datasets` (the computing part, for a cluster) makes every output under data/ that the full
+    DAG makes, and nothing under figures/ or book/."""
+    def outputs(*targets):
+        out = snakemake(clone, *targets, "-n", "--forceall", "--cores", "1", "--config", "scale=test", timeout=120).stdout
+        return {f for line in re.findall(r"^    output: (.*)$", out, re.M) for f in line.split(", ")}
+
+    everything, datasets = outputs(), outputs("datasets")
+    assert datasets == {f for f in everything if f.startswith("data/test/")}
+    assert any(f.endswith("variants_summary.nc") for f in datasets) and any("/runs/" in f for f in datasets)
+    assert {f.split("/")[0] for f in everything - datasets} == {"figures", "book"}
+
+
 def test_evolution_stage_outputs(e2e_root):
     evo = io.open_dataset(e2e_root / "data/test/evolution.nc")
     assert evo.sizes["run"] == 2 and evo.sizes["generation"] == 6 and evo.sizes["gene"] == 263

@@ -92,8 +92,7 @@ def typical_trial(end_steps, candidates, prefer=None) -> int | None:
     return int(cand[np.argmin(np.abs(e - np.median(e)))])
 
 
-def snapshot_dataset(genotype, seed: int = 5005, theta_n: int = paper.POSTEVAL_THETA_N,
-                     trials_per_duplet: int = 4,
+def snapshot_dataset(genotype, seed: int, theta_n: int, trials_per_duplet: int,
                      noise_scale: float = 1.0, max_collisions: int = POSTEVAL_MAX_COLLISIONS) -> xr.Dataset:
     """Record the genotype on Theta_n x trials_per_duplet trials; keep one successful and one failed trial.
 

@@ -1,0 +1,31 @@
+"""The suite's own rule: a test that runs a pipeline command in a process of its own is marked slow."""
+import subprocess
+import sys
+
+import pytest
+
+from conftest import _pipeline_command
+
+
+@pytest.mark.parametrize("args, module", [
+    ([sys.executable, "-m", "sbotlab", "evolve", "--seed=1"], "sbotlab"),
+    ([sys.executable, "-m", "sbotlab.book", "execute", "a.md"], "sbotlab.book"),
+    (["python", "-m", "snakemake", "-n"], "snakemake"),
+    ("python -m sbotlab digest a.nc", "sbotlab"),
+    ([sys.executable, "-c", "print(1)"], None),
+    (["chromium", "--headless", "-m", "x"], None),
+    (["sleep", "30"], None),
+])
+def test_pipeline_commands_are_recognised(args, module):
+    assert _pipeline_command(args) == module
+
+
+def test_a_test_without_the_slow_marker_cannot_start_one():
+    with pytest.raises(AssertionError, match="not marked slow"):
+        subprocess.run([sys.executable, "-m", "sbotlab", "--help"], capture_output=True)
+    assert subprocess.run([sys.executable, "-c", "pass"]).returncode == 0  # other processes start as usual
+
+
+@pytest.mark.slow
+def test_a_slow_test_can():
+    assert subprocess.run([sys.executable, "-m", "sbotlab", "--help"], capture_output=True).returncode == 0
