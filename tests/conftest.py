@@ -93,14 +93,14 @@ def pytest_collection_modifyitems(items):
 
 
 @pytest.fixture(scope="session")
-def e2e_root(tmp_path_factory, worker_id) -> Path:
+def e2e_root(tmp_path_factory) -> Path:
     """A clean copy of the project in which ``snakemake --cores 2 --config scale=test`` has run.
 
     Shared by every test worker of the session: the folder above the workers' own base
     folders is common to them all.
     """
     shared = tmp_path_factory.getbasetemp()
-    if worker_id != "master":
+    if os.environ.get("PYTEST_XDIST_WORKER"):  # each worker's base folder is one level down
         shared = shared.parent
     root, failed = shared / "e2e" / "sbotlab", shared / "e2e.failed"
     with open(shared / "e2e.lock", "w") as lock:
