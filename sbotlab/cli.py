@@ -54,6 +54,8 @@ COMMANDS = {
                "behavioural phases, oscillation, activations and symmetry breaking"),
     "robot-tests": ("sbotlab.analyses.robot_tests:robot_tests_arguments",
                     "the real-robot test protocol (Table 1) on the selected controller"),
+    "scalability": ("sbotlab.analyses.scalability:scalability_arguments",
+                    "the selected controller cloned onto N robots: do they still assemble, into one structure?"),
     "pool-roles": ("sbotlab.analyses.variants:pool_roles_arguments",
                    "role ratios of the top selection-pool members, and which are tied"),
     "variants-summary": ("sbotlab.analyses.variants:summary_arguments",

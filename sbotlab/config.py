@@ -127,6 +127,9 @@ def check(config: dict) -> dict:
     for where, name in named:
         if name not in profiles:
             problems.append(f"{where} names an unknown profile {name!r} (robot_tests.profiles: {', '.join(profiles)})")
+    spacing = config.get("scalability", {}).get("spacing")
+    if isinstance(spacing, list) and len(spacing) == 2 and spacing[0] > spacing[1]:
+        problems.append(f"scalability.spacing must be [low, high] with low <= high, got {spacing}")
     if problems:
         raise ConfigError("invalid config: " + "; ".join(problems))
     return config

@@ -598,9 +598,50 @@ ROBOT_TESTS = Contract(
            **_SELECTION_INFO_ATTRS, "seed": "int"},
 )
 
+_SWARM_TRIAL = "n_robots trial"
+SCALABILITY = Contract(
+    "scalability", "scalability.nc",
+    "the chosen controller cloned onto N robots on a ring, per number of robots and trial (sbotlab scalability)",
+    coords={
+        "n_robots": var("n_robots", "int64"),
+        "trial": var("trial", "int64"),
+        "robot": var("robot", "int64"),
+        "other": var("other", "int64"),
+        "xy": var("xy", TEXT),
+        "example": var("example", TEXT),
+        "step": var("step", "int64"),
+    },
+    data_vars={
+        # robots beyond a trial's N are padding: grip_step -1, start_pos and start_alpha NaN
+        "grip_step": var(_SWARM_TRIAL + " robot other", "int32", "1"),
+        "first_grip_step": var(_SWARM_TRIAL, "int32", "1"),
+        "time_to_first_grip": var(_SWARM_TRIAL, "float64", "s"),
+        "steps": var(_SWARM_TRIAL, "int32", "1"),
+        "n_collisions": var(_SWARM_TRIAL, "int32", "1"),
+        "n_grips": var(_SWARM_TRIAL, "int32", "1"),
+        "largest": var(_SWARM_TRIAL, "int32", "1"),
+        "one_structure": var(_SWARM_TRIAL, "bool"),
+        "n_structures": var(_SWARM_TRIAL, "int32", "1"),
+        "n_alone": var(_SWARM_TRIAL, "int32", "1"),
+        "shape": var(_SWARM_TRIAL, TEXT),
+        "start_pos": var(_SWARM_TRIAL + " robot xy", "float32", "cm"),
+        "start_alpha": var(_SWARM_TRIAL + " robot", "float32", "degree"),
+        "start_spacing": var(_SWARM_TRIAL, "float64", "cm"),
+        "example_pos": var("example step robot xy", "float32", "cm"),
+        "example_heading": var("example step robot", "float32", "degree"),
+        "example_aperture": var("example step robot", "float32", "1"),
+        "example_grip_step": var("example robot other", "int32", "1"),
+        "example_trial": var("example", "int32"),
+        "example_end_step": var("example", "int32", "1"),
+    },
+    attrs={"time_cap_steps": "int", "dt_s": "float", "spacing_low_cm": "float", "spacing_high_cm": "float",
+           "theta_n": "int", "shape_rule": "str", "example_rule": "str", "example_n_robots": "int",
+           **_SELECTION_INFO_ATTRS, "seed": "int"},
+)
+
 CONTRACTS: dict[str, Contract] = {c.name: c for c in (
     RUN, CHECKPOINT, EVOLUTION, SELECTION_CHUNK, SELECTION, POSTEVAL, SNAPSHOTS, NOISE_SWEEP, NOISE_BREAKDOWN,
-    TRACES, PHASES, POOL_ROLES, VARIANTS_SUMMARY, ROBOT_TESTS,
+    TRACES, PHASES, POOL_ROLES, VARIANTS_SUMMARY, ROBOT_TESTS, SCALABILITY,
 )}
 
 
@@ -654,3 +695,4 @@ load_phases = PHASES.load
 load_pool_roles = POOL_ROLES.load
 load_variants_summary = VARIANTS_SUMMARY.load
 load_robot_tests = ROBOT_TESTS.load
+load_scalability = SCALABILITY.load

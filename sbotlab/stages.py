@@ -218,6 +218,20 @@ class RobotTestsConfig(_Stage):
     sweep: dict = knob("{profile, strengths}: one profile from nominal to a multiple of its perturbations")
 
 
+
+@dataclass(frozen=True)
+class ScalabilityConfig(_Stage):
+    """Section ``scalability``: the chosen controller cloned onto N robots (section 7's open question).
+
+    A trial's time cap is the robot-test protocol's (``RobotTestsConfig.time_cap``), read from that section.
+    """
+
+    SECTION: ClassVar[str] = "scalability"
+    n_robots: tuple[int, ...] = knob("numbers of robots, e.g. 2 3 4 6")
+    trials: int = knob("trials per number of robots")
+    spacing: tuple[float, ...] = knob("low and high cm between ring neighbours (uniform, one draw per trial)")
+    seed: int = knob("seed of the trials' starts and noise")
+
 @dataclass(frozen=True)
 class Variant:
     """One reconstruction variant: its name, description and overrides of the other sections."""

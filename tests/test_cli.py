@@ -30,7 +30,7 @@ def test_the_commands_are_the_documented_ones():
     assert list(cli.COMMANDS) == [
         "demo", "evolve", "evolution-combine", "select-chunk", "select-merge", "posteval",
         "snapshots", "noise-sweep", "noise-breakdown", "traces", "phases",
-        "robot-tests", "pool-roles", "variants-summary", "figure",
+        "robot-tests", "scalability", "pool-roles", "variants-summary", "figure",
         "book-execute", "book-build", "digest", "estimate",
     ]
 

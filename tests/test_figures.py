@@ -20,6 +20,7 @@ FIXTURE_VALUES = {
     "phases": {"role": ["gripper", "grippee"], "group": ["asymmetric", "symmetric", "all"],
                "outcome": ["success", "failure"]},
     "robot_tests": {"example": ["I1", "I2"]},
+    "scalability": {"example": ["structure", "failure"], "n_robots": [2, 3, 4]},
     "variants_summary": {"component": ["motor", "sensor", "initial"]},
 }
 

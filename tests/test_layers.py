@@ -66,7 +66,7 @@ def test_module_imports_no_stage(name):
 def test_layers_split_the_package():
     layers = {name: layer_of(name) for name in module_names()}
     assert {"trials", "behaviour", "statistics"} <= {n for n, k in layers.items() if k == "lower"}
-    assert {"noise", "phases", "posteval", "robot_tests", "selection"} <= {n for n, k in layers.items() if k == "stage"}
+    assert {"noise", "phases", "posteval", "robot_tests", "scalability", "selection"} <= {n for n, k in layers.items() if k == "stage"}
 
 
 @pytest.mark.parametrize("source, expected", [

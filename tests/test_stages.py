@@ -10,7 +10,8 @@ from sbotlab import cli, config, stages
 from sbotlab.config import ConfigError, knob
 
 SECTIONS = (stages.EvolutionConfig, stages.SelectionConfig, stages.PostevalConfig, stages.SnapshotsConfig,
-            stages.PoolRolesConfig, stages.NoiseConfig, stages.PhasesConfig, stages.RobotTestsConfig)
+            stages.PoolRolesConfig, stages.NoiseConfig, stages.PhasesConfig, stages.RobotTestsConfig,
+            stages.ScalabilityConfig)
 
 
 def _scale(name):
@@ -138,6 +139,7 @@ def test_a_stage_field_without_help_is_refused():
     ("evolve", stages.EvolutionConfig), ("select-chunk", stages.SelectionConfig), ("posteval", stages.PostevalConfig),
     ("snapshots", stages.SnapshotsConfig), ("noise-sweep", stages.NoiseConfig), ("noise-breakdown", stages.NoiseConfig),
     ("traces", stages.PhasesConfig), ("robot-tests", stages.RobotTestsConfig), ("pool-roles", stages.PoolRolesConfig),
+    ("scalability", stages.ScalabilityConfig),
 ])
 def test_every_stage_command_reads_the_workflow_config_and_offers_its_settings(command, stage):
     parser = argparse.ArgumentParser()

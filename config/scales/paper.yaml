@@ -67,3 +67,11 @@ robot_tests:
   sweep:                 # one profile from nominal (0) to three times its perturbations, at 30 cm
     profile: red
     strengths: [0, 0.5, 1, 1.5, 2, 3]
+# Beyond two robots (section 7's open question; chapter "Beyond two robots"): the chosen controller
+# cloned onto N robots on a ring, neighbours spacing cm apart, orientations from Theta_8, under the
+# robot-test protocol's time cap (robot_tests.time_cap) and no collision limit.
+scalability:
+  n_robots: [2, 3, 4, 6]
+  trials: 1000  # per number of robots
+  spacing: [25.0, 30.0]  # cm between ring neighbours, one uniform draw per trial (section 5's start distances)
+  seed: 7007

@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: sbotlab workflow configuration (a scale file merged with config/config.yaml)
 type: object
 additionalProperties: false
-required: [scale, evolution, selection, posteval, noise, phases, snapshots, pool_roles, robot_tests]
+required: [scale, evolution, selection, posteval, noise, phases, snapshots, pool_roles, robot_tests, scalability]
 $defs:
   seed: {type: integer, minimum: 0, maximum: 4294967295}
   theta_n: {type: integer, minimum: 1, maximum: 360}
@@ -163,6 +163,25 @@ properties:
         properties:
           profile: {type: string}
           strengths: {type: array, minItems: 2, items: {type: number, minimum: 0}}
+  scalability:
+    type: object
+    additionalProperties: false
+    required: [n_robots, trials, spacing, seed]
+    properties:
+      n_robots:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: integer, minimum: 2, maximum: 12}
+        description: "numbers of robots, each cloned the chosen controller; trials end at robot_tests.time_cap"
+      trials: {$ref: "#/$defs/count", description: "trials per number of robots"}
+      spacing:
+        type: array
+        minItems: 2
+        maxItems: 2
+        items: {type: number, minimum: 12}
+        description: "[low, high] cm between ring neighbours' centres (uniform, one draw per trial); above a turret's diameter"
+      seed: {$ref: "#/$defs/seed"}
   variants:
     type: object
     description: "reconstruction variants (sbotlab/variants.py): name -> overrides; run into data/<scale>/variants/<name>/"

@@ -1,0 +1,34 @@
+# Stage 'scalability': beyond two robots (section 7's open question).  The
+# selected controller cloned onto each of config scalability.n_robots robots,
+# started on a ring (neighbours scalability.spacing cm apart, orientations from
+# Theta_8), under the robot-test protocol's time cap (robot_tests.time_cap) and
+# no collision limit; a trial also ends once all robots form one structure.
+SCALABILITY = config["scalability"]
+
+
+rule scalability:
+    input:
+        selection=f"{DATA}/selection.nc",
+    output:
+        f"{DATA}/scalability.nc",
+    log:
+        f"{LOGS}/scalability.log",
+    benchmark:
+        f"{BENCH}/scalability.tsv"
+    params:
+        **COMMON,
+        settings=settings(scalability=SCALABILITY, robot_tests={"time_cap": config["robot_tests"]["time_cap"]}),
+    threads: 1
+    conda:
+        conda_env
+    resources:
+        # trials x robots^2 x time cap steps, with a wide margin
+        runtime=lambda wc: max(10, int(SCALABILITY["trials"] * sum(n * n for n in SCALABILITY["n_robots"])
+                                       * config["robot_tests"]["time_cap"] / 2e7)),
+        mem_mb=3000,
+    shell:
+        "{params.sbotlab} scalability --selection {input.selection} --out {output} "
+        "--workflow-config {params.config_json} > {log} 2>&1"
+
+
+ALL_TARGETS.append(f"{DATA}/scalability.nc")
