@@ -16,5 +16,6 @@ chapters:
   - file: sensitivity
   - file: dynamics
   - file: robot_tests
+  - file: scalability
   - file: performance
   - file: extending

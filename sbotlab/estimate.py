@@ -76,7 +76,9 @@ chapter.show_figure(fig, "a sample figure")
 # Rules whose jobs run the engine, figure rules, and chapters; any other rule is a data job.
 # A variant's rule (variant_<rule>) is costed as <rule>.
 ENGINE_RULES = ("evolve", "evolve_runs", "select_chunk", "posteval", "noise_sweep", "noise_breakdown", "phases",
-                "traces", "snapshots", "pool_roles", "robot_tests", "book_engine_speed")
+                "traces", "snapshots", "pool_roles", "robot_tests", "scalability", "book_engine_speed")
+# Rules whose trials all run to the robot-test protocol's time cap (frozen once they end).
+TIME_CAP_RULES = ("robot_tests", "scalability")
 FIGURE_RULES = ("figure", "animation")  # workflow/rules/figures.smk: one job per figure ID
 NOTEBOOK_RULES = ("book_notebook", "book")
 # Rules that Snakemake runs itself, in its own process: no job to start.
@@ -146,6 +148,9 @@ def job_trials(rule: str, config: dict, pooled_runs: int, racing_fraction: float
         rt = config["robot_tests"]
         rows = computed_rows(_pairs(paper.ROBOT_TEST_THETA_N) * int(rt["trials_per_duplet"]))
         return (len(rt["conditions"]) + len(rt["sweep"]["strengths"])) * rows
+    if rule == "scalability":  # N robots cost about (N / 2)^2 two-robot trials: every pair is sensed and collided
+        sc = config["scalability"]
+        return int(sc["trials"]) * sum((int(n) / 2) ** 2 for n in sc["n_robots"])
     return 0.0  # recording a handful of trials: start-up and compilation dominate
 
 
@@ -260,7 +265,7 @@ def project(config: dict, jobs: dict, unit: dict, cores: int, pooled_runs: int, 
         if kind == "engine_job":
             trials = job_trials(rule, config, pooled_runs, racing_fraction)
             # The robot-test protocol runs every trial to its time cap (frozen once it ends).
-            steps = config["robot_tests"]["time_cap"] if base_rule(rule) == "robot_tests" else unit["mean_trial_steps"]
+            steps = config["robot_tests"]["time_cap"] if base_rule(rule) in TIME_CAP_RULES else unit["mean_trial_steps"]
             per_job += trials * steps * unit["s_per_trial_step"]
         rows[rule] = {"jobs": n, "kind": kind, "seconds_per_job": per_job, "job_seconds": n * per_job,
                       "wall_s": max(per_job, n * per_job / cores)}

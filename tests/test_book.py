@@ -40,6 +40,7 @@ EXPECTED_FIGURES = {
     "dynamics": 4,  # durations, example, activations, symmetry
     "sensitivity": 1,  # symmetric noise curves of all variants
     "robot_tests": 2,  # attempts beside Table 1, the profile sweep (and a GIF per recovery found)
+    "scalability": 2,  # measures against N, the shapes (and a GIF per example found)
 }
 # Chapters that reproduce a paper result carry the comparison table.
 RESULT_CHAPTERS = ("evolution", "selection", "posteval", "noise", "dynamics", "robot_tests")

@@ -322,7 +322,11 @@ _UPSTREAM = {prefix + rule for prefix in ("", "variant_") for rule in ("evolve",
      {"posteval", "snapshots", "traces", "phases", "robot_tests", "pool_roles"}),
     ("posteval={seed: 2003}", {"posteval", "pool_roles", "variant_posteval"},
      {"snapshots", "noise_sweep", "noise_breakdown", "traces", "robot_tests"}),
-    ("robot_tests={seed: 6007}", {"robot_tests"}, {"posteval", "snapshots", "noise_sweep", "traces", "pool_roles"}),
+    ("robot_tests={seed: 6007}", {"robot_tests"}, {"posteval", "snapshots", "noise_sweep", "traces", "pool_roles",
+                                                   "scalability"}),
+    ("scalability={seed: 7008}", {"scalability"}, {"posteval", "snapshots", "noise_sweep", "traces", "robot_tests"}),
+    # the trial's time cap is the robot-test protocol's: both stages read it
+    ("robot_tests={time_cap: 2999}", {"robot_tests", "scalability"}, {"posteval", "snapshots", "traces"}),
 ])
 def test_a_changed_setting_reruns_the_stages_that_read_it_and_no_others(e2e_root, tmp_path, override, reruns,
                                                                        untouched):
