@@ -209,8 +209,8 @@ def motor_commands(w: WorldParams, z, noise):
 GS_MISS_COUNTER = 2**31
 
 
-def gs_misses(w: WorldParams, key, t):
-    """(2, *B) bool: where GS misses this step; drawn only when ``w.gs_miss_rate`` > 0.
+def gs_misses(w: WorldParams, key, t, n_robots: int = 2):
+    """(n_robots, *B) bool: where GS misses this step; drawn only when ``w.gs_miss_rate`` > 0.
 
     The draw is skipped otherwise (a scalar condition, so no cost in every
     other trial), which keeps the nominal sensors' results bit for bit.
@@ -218,10 +218,10 @@ def gs_misses(w: WorldParams, key, t):
     batch = jnp.shape(t)
 
     def draw():
-        u = uniform_noise(key, (2,), jnp.asarray(t, jnp.uint32) + np.uint32(GS_MISS_COUNTER))
+        u = uniform_noise(key, (n_robots,), jnp.asarray(t, jnp.uint32) + np.uint32(GS_MISS_COUNTER))
         return 0.5 * (u + 1.0) < w.gs_miss_rate
 
-    return jax.lax.cond(w.gs_miss_rate > 0, draw, lambda: jnp.zeros((2,) + batch, bool))
+    return jax.lax.cond(w.gs_miss_rate > 0, draw, lambda: jnp.zeros((n_robots,) + batch, bool))
 
 
 def perceive(w: WorldParams, state: State, noise, gs_missed=None):
@@ -267,6 +267,46 @@ def move(w: WorldParams, pos, head, z_left, z_right):
     return new_pos, jnp.stack([hx / norm, hy / norm], axis=1)
 
 
+def gripper_aperture(w: WorldParams, aperture, command):
+    """The aperture after one step of the gripper command Z(o3): closes above 0.75, opens below 0.25."""
+    closing = command > 0.75
+    opening = command < 0.25
+    aperture = aperture - w.gripper_rate * closing.astype(jnp.float32) + w.gripper_rate * opening.astype(jnp.float32)
+    # Snap the ends: in float32 five steps of 0.2 leave 3e-8, which would
+    # cost a sixth step to close (or open) fully.
+    return jnp.where(aperture < 1e-6, 0.0, jnp.where(aperture > 1.0 - 1e-6, 1.0, aperture))
+
+
+def in_socket(w: WorldParams, distance, bearing):
+    """(2, *B) bool: each robot's gripper socket holds its partner's turret at an accepted angle."""
+    return sensors.in_socket(distance - 2.0 * w.radius, bearing, w.socket_gap, w.impact_max, w.gripper_half_width)
+
+
+def collisions(w: WorldParams, ready, aperture_before, aperture, geometry):
+    """The collision manager's verdict on one pair of robots in a proposed configuration.
+
+    ``geometry`` is ``sensors.relative`` of the proposal, ``ready`` and
+    ``aperture_before`` (2, *B) the pair's state at the start of the step,
+    ``aperture`` the proposed apertures.  Returns (penalised, contact,
+    revert, claws), each of the batch shape: a penalised collision, an
+    accepted grasping contact, whether both robots revert their step, and
+    whether claws hit (the apertures revert too).
+    """
+    forward, left, distance, bearing = geometry
+    socket = in_socket(w, distance, bearing)
+    # Claws closing around a turret that entered the open gripper are the grasp itself.
+    wrapping = socket & (ready | (aperture_before >= 1.0))
+    claws = sensors.claws_hit(forward, left, aperture, w.radius, w.claw_length, w.claw_base_angle) & ~wrapping
+    claws = jnp.any(claws, axis=0)
+    bodies = distance[0] < 2.0 * w.radius  # both entries are the same distance
+    # A turret-turret contact is the accepted grasping manoeuvre when it is one
+    # robot's socket meeting the other's turret at |impact angle| <= 10 deg.
+    accepted = jnp.any(socket, axis=0)
+    penalised = (bodies & ~accepted) | claws
+    contact = bodies & accepted & ~claws
+    return penalised, contact, bodies | claws, claws
+
+
 def step(params: Params, state: State, key):
     """Advance one 0.2 s cycle: perceive, think, act, resolve collisions and grips.
 
@@ -285,39 +325,21 @@ def step(params: Params, state: State, key):
     firing = None if state.firing is None else network[2]
 
     motor = motor_commands(w, outputs[:, :2], noise[:, 2:4])
-    closing = outputs[:, 2] > 0.75
-    opening = outputs[:, 2] < 0.25
-    aperture = state.aperture - w.gripper_rate * closing.astype(jnp.float32) + w.gripper_rate * opening.astype(jnp.float32)
-    # Snap the ends: in float32 five steps of 0.2 leave 3e-8, which would
-    # cost a sixth step to close (or open) fully.
-    aperture = jnp.where(aperture < 1e-6, 0.0, jnp.where(aperture > 1.0 - 1e-6, 1.0, aperture))
+    aperture = gripper_aperture(w, state.aperture, outputs[:, 2])
     pos, head = jax.lax.optimization_barrier(move(w, state.pos, state.head, motor[:, 0], motor[:, 1]))
 
     # Collision manager on the proposed configuration.
-    forward, left, distance, bearing = sensors.relative(pos, head)
-    gap = distance - 2.0 * w.radius
-    socket = sensors.in_socket(gap, bearing, w.socket_gap, w.impact_max, w.gripper_half_width)
-    # Claws closing around a turret that entered the open gripper are the grasp itself.
-    wrapping = socket & (state.ready | (state.aperture >= 1.0))
-    claws = sensors.claws_hit(forward, left, aperture, w.radius, w.claw_length, w.claw_base_angle) & ~wrapping
-    bodies = distance[0] < 2.0 * w.radius  # both entries are the same distance
-    # A turret-turret contact is the accepted grasping manoeuvre when it is one
-    # robot's socket meeting the other's turret at |impact angle| <= 10 deg.
-    accepted = jnp.any(socket, axis=0)
-    penalised = (bodies & ~accepted) | jnp.any(claws, axis=0)
-    contact = bodies & accepted & ~jnp.any(claws, axis=0)
-    revert = bodies | jnp.any(claws, axis=0)
+    after = sensors.relative(pos, head)
+    penalised, contact, revert, claws = collisions(w, state.ready, state.aperture, aperture, after)
     pos = jnp.where(revert, state.pos, pos)
     head = jnp.where(revert, state.head, head)
-    aperture = jnp.where(revert & jnp.any(claws, axis=0), state.aperture, aperture)
+    aperture = jnp.where(revert & claws, state.aperture, aperture)
 
     # Grip: the partner is in the socket of a gripper that was open when it
     # arrived, and the claws have now closed around it.
     # After a revert the geometry is the one perceived at the start of the step.
-    distance, bearing = (jnp.where(revert, b, a) for a, b in zip((distance, bearing), before[2:]))
-    gap = distance - 2.0 * w.radius
-    socket = sensors.in_socket(gap, bearing, w.socket_gap, w.impact_max, w.gripper_half_width)
-    ready = socket & (state.ready | (state.aperture >= 1.0))
+    distance, bearing = (jnp.where(revert, b, a) for a, b in zip(after[2:], before[2:]))
+    ready = in_socket(w, distance, bearing) & (state.ready | (state.aperture >= 1.0))
     grips = ready & (aperture <= 0.0)
     gripper = jnp.where(grips[0], 0, jnp.where(grips[1], 1, -1)).astype(jnp.int32)
 
