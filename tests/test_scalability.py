@@ -87,7 +87,8 @@ def test_graph_measures_of_hand_made_trials():
     assert m["n_alone"].tolist() == [0, 0, 2, 4]
 
 
-def _dataset(n_robots=(2, 4), shapes=None, one=None, largest=None, steps=None, first=None, grips=None, trials=3):
+def _dataset(n_robots=(2, 4), shapes=None, one=None, largest=None, steps=None, first=None, grips=None, trials=3,
+             **extra):
     """A scalability dataset of hand-set per-trial values (``trials`` per N)."""
     k, t = len(n_robots), trials
     n_max = max(n_robots)
@@ -100,6 +101,7 @@ def _dataset(n_robots=(2, 4), shapes=None, one=None, largest=None, steps=None, f
         "n_grips": np.asarray(grips if grips is not None else np.zeros((k, t), int)),
         "shape": np.asarray(shapes if shapes is not None else np.full((k, t), "x")),
         "example": list(sc.EXAMPLES),
+        **extra,
     }
     values["time_to_first_grip"] = np.where(values["first_grip_step"] >= 0, values["first_grip_step"] * 0.2, np.nan)
     return contracts.SCALABILITY.build(sizes={"robot": n_max, "other": n_max, "xy": 2, "step": 1}, **values)
@@ -114,6 +116,9 @@ def test_summary_counts_and_intervals():
     assert four["one_structure_low"] < 1 / 3 < four["one_structure_high"]
     assert four["largest"] == pytest.approx(7 / 3) and four["largest_low"] <= 7 / 3 <= four["largest_high"]
     assert two["time_to_first_grip"] == pytest.approx(2.0)  # median of 1, 2, 3 s
+    assert (two["stuck"], four["stuck"]) == (0, 0)
+    stuck = _dataset(one=[[True, False, False], [False, False, False]], n_collisions=[[90, 60, 40], [51, 50, 0]])
+    assert [r["stuck"] for r in sc.summary(stuck)] == [1, 1]  # more than half of the 100 steps, without one structure
     assert four["time_to_first_grip"] == pytest.approx(5.0)  # only the trials with a grip
 
 
@@ -133,9 +138,9 @@ def test_verdict_is_written_from_the_data():
     # pairs at every N but one structure only with 3: the verdict says which N does what
     first = np.full((2, 20), 5)
     mixed = sc.verdict(_dataset(n_robots=(3, 4), one=[[True] * 20, [False] * 20], first=first, trials=20))
-    assert "forms in most trials with 3 robots; forms in few trials with 4 robots" in mixed
+    assert "One single structure forms in most trials with 3 robots; forms in few trials with 4 robots." in mixed
     few = sc.verdict(_dataset(n_robots=(3, 4), one=np.ones((2, 3), bool), first=np.full((2, 3), 5)))
-    assert "cannot say" in few  # 3 of 3: the interval still holds one half
+    assert few.startswith("This build's trials are too few")  # 3 of 3: the interval still holds one half
     assert "cannot answer" in sc.verdict(_dataset(n_robots=(2,)))
 
 

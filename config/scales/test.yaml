@@ -77,6 +77,6 @@ robot_tests:
 # robot-test protocol's time cap (robot_tests.time_cap) and no collision limit.
 scalability:
   n_robots: [2, 3, 4, 6]
-  trials: 3     # per number of robots
+  trials: 8     # per number of robots (the engine pads batches to 64 rows anyway)
   spacing: [25.0, 30.0]  # cm between ring neighbours, one uniform draw per trial (section 5's start distances)
   seed: 7007

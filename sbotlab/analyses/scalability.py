@@ -110,7 +110,7 @@ def component_shape(grips) -> str:
         raise ValueError("component_shape() takes the grip graph of one connected structure")
     if k == 1:
         return "single"
-    edges, indeg, outdeg = int(g.sum()), g.sum(axis=0), g.sum(axis=1)
+    edges, indeg = int(g.sum()), g.sum(axis=0)
     if edges == k - 1:  # a tree
         if k == 2:
             return "pair"
@@ -349,14 +349,17 @@ def summary(ds: xr.Dataset) -> list[dict]:
     Shares (one structure, any grip) carry Wilson intervals; means (largest
     structure, grips, robots alone, collisions) percentile-bootstrap
     intervals; the time to the first grip is a median over the trials with a
-    grip, with its bootstrap interval.
+    grip, with its bootstrap interval.  ``stuck`` counts the trials without
+    one structure that collided in more than half of their steps: robots
+    pushing against each other, every colliding step reverted.
     """
     rows = []
     for i, n in enumerate(ds.n_robots.values):
         one = ds.one_structure.values[i]
         gripped = ds.first_grip_step.values[i] >= 0
+        stuck = ~one & (ds.n_collisions.values[i] > 0.5 * ds.steps.values[i])
         row = {"n_robots": int(n), "trials": int(one.size), "one_structure": int(one.sum()),
-               "any_grip": int(gripped.sum())}
+               "any_grip": int(gripped.sum()), "stuck": int(stuck.sum())}
         for key in ("one_structure", "any_grip"):
             row[f"{key}_rate"] = row[key] / row["trials"] if row["trials"] else float("nan")
             row[f"{key}_low"], row[f"{key}_high"] = wilson(row[key], row["trials"])
@@ -379,8 +382,9 @@ def shape_counts(ds: xr.Dataset, n_robots: int) -> list[tuple[str, int]]:
     return sorted(counts.items(), key=lambda kv: (-kv[1], kv[0]))
 
 
-def _pct(x: float) -> str:
-    return f"{100 * x:.0f} %"
+def percent(x: float) -> str:
+    """A share as a percentage: whole percents, one decimal below 10 % so that a rare outcome does not read as none."""
+    return f"{100 * x:.1f} %" if 0 < x < 0.1 else f"{100 * x:.0f} %"
 
 
 def _share_class(low: float, high: float) -> str:
@@ -410,24 +414,29 @@ def verdict(ds: xr.Dataset) -> str:
         answer = "Yes, the cloned controller still assembles: at every N tried, most trials form at least one grip."
     elif set(grip) == {"few"}:
         answer = "No: at every N tried, most trials end without a single grip."
+    elif set(grip) == {"unsettled"}:
+        answer = "This build's trials are too few to say whether most trials still form a grip."
     else:
-        answer = "Partly: " + "; ".join(f"{words} trials form a grip with {_with(grip[c])}" for c, words in
-                                       (("most", "most"), ("few", "few"), ("unsettled", "it is not settled whether most"))
+        answer = "Partly: " + "; ".join(f"{words} with {_with(grip[c])}" for c, words in
+                                       (("most", "most trials form a grip"), ("few", "few trials form a grip"),
+                                        ("unsettled", "not settled"))
                                        if c in grip) + "."
     if set(whole) == {"most"}:
         single = "And in most trials at every N all robots join into one single structure, a swarm-bot."
     elif set(whole) == {"few"}:
         single = ("But one single structure (the paper's swarm-bot) is the exception: at every N tried, most trials "
                   "end without all robots joined into one.")
+    elif set(whole) == {"unsettled"}:
+        single = "Whether all robots join into one single structure in most trials is not settled at this build's size."
     else:
-        single = "One single structure: " + "; ".join(
+        single = "One single structure " + "; ".join(
             f"{words} with {_with(whole[c])}" for c, words in
-            (("most", "forms in most trials"), ("few", "forms in few trials"),
-             ("unsettled", "this build's trials cannot say whether it forms in most")) if c in whole) + "."
+            (("most", "forms in most trials"), ("few", "forms in few trials"), ("unsettled", "is not settled"))
+            if c in whole) + "."
     parts = [f"with {r['n_robots']} robots, {r['any_grip']} of {r['trials']} trials formed at least one grip and "
-             f"{r['one_structure']} ({_pct(r['one_structure_rate'])}, 95 % interval {_pct(r['one_structure_low'])}-"
-             f"{_pct(r['one_structure_high'])}) joined all robots into one structure; the largest structure held "
-             f"{r['largest']:.2f} robots on average" for r in rows]
+             f"{r['one_structure']} ({percent(r['one_structure_rate'])}, 95 % interval "
+             f"{percent(r['one_structure_low'])}-{percent(r['one_structure_high'])}) joined all robots into one "
+             f"structure; the largest structure held {r['largest']:.2f} robots on average" for r in rows]
     return answer + " " + single + " In detail: " + "; ".join(parts) + "."
 
 
