@@ -267,6 +267,8 @@ def project(config: dict, jobs: dict, unit: dict, cores: int, pooled_runs: int, 
             # The robot-test protocol runs every trial to its time cap (frozen once it ends).
             steps = config["robot_tests"]["time_cap"] if base_rule(rule) in TIME_CAP_RULES else unit["mean_trial_steps"]
             per_job += trials * steps * unit["s_per_trial_step"]
+            if base_rule(rule) == "scalability":  # one more compiled program per N (and one for the examples' frames)
+                per_job += len(config["scalability"]["n_robots"]) * unit.get("compile_s", 0.0)
         rows[rule] = {"jobs": n, "kind": kind, "seconds_per_job": per_job, "job_seconds": n * per_job,
                       "wall_s": max(per_job, n * per_job / cores)}
     return {

@@ -27,6 +27,8 @@ def test_work_model_counts_the_trials_each_job_runs():
     assert estimate.job_trials("select_chunk", exhaustive, 4, 0.25) == 20_000 / 20 * 36_000
     assert estimate.job_trials("posteval", paper, 4, 1.0) == 36_000
     assert estimate.job_trials("figure", paper, 4, 1.0) == 0
+    # N robots cost (N / 2)^2 two-robot trials each: N = 2, 3, 4, 6
+    assert estimate.job_trials("scalability", paper, 4, 1.0) == 1000 * (1 + 2.25 + 4 + 9)
 
 
 def test_projection_adds_jobs_and_spreads_them_over_the_cores():
