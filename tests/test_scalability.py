@@ -141,6 +141,8 @@ def test_verdict_is_written_from_the_data():
     assert "One single structure forms in most trials with 3 robots; forms in few trials with 4 robots." in mixed
     few = sc.verdict(_dataset(n_robots=(3, 4), one=np.ones((2, 3), bool), first=np.full((2, 3), 5)))
     assert few.startswith("This build's trials are too few")  # 3 of 3: the interval still holds one half
+    rare = sc.verdict(_dataset(n_robots=(3, 4), first=[[5] + [-1] * 19, [5] * 10 + [-1] * 10], trials=20))
+    assert rare.startswith("Rarely: few trials form a grip with 3 robots; not settled with 4 robots.")
     assert "cannot answer" in sc.verdict(_dataset(n_robots=(2,)))
 
 

@@ -417,7 +417,7 @@ def verdict(ds: xr.Dataset) -> str:
     elif set(grip) == {"unsettled"}:
         answer = "This build's trials are too few to say whether most trials still form a grip."
     else:
-        answer = "Partly: " + "; ".join(f"{words} with {_with(grip[c])}" for c, words in
+        answer = ("Partly: " if "most" in grip else "Rarely: ") + "; ".join(f"{words} with {_with(grip[c])}" for c, words in
                                        (("most", "most trials form a grip"), ("few", "few trials form a grip"),
                                         ("unsettled", "not settled"))
                                        if c in grip) + "."
