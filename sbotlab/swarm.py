@@ -430,10 +430,11 @@ def _validate_starts(starts: Starts, radius: float) -> Starts:
 _RESULT_STATE = ("pos", "head", "aperture", "t", "n_collisions", "grips", "grip_step", "done")
 
 
-def _frozen(params, run_keys):
+def advancing(params, run_keys):
+    """One step of a run: ``state -> (state, info)``, a finished trial keeping its results (_RESULT_STATE)."""
     def advance(s):
-        new, _ = step(params, s, run_keys)
-        return new._replace(**{k: jnp.where(s.done, getattr(s, k), getattr(new, k)) for k in _RESULT_STATE})
+        new, info = step(params, s, run_keys)
+        return new._replace(**{k: jnp.where(s.done, getattr(s, k), getattr(new, k)) for k in _RESULT_STATE}), info
 
     return advance
 
@@ -444,17 +445,17 @@ def _run_rows(net, pos, alpha, keys, w, n_frames: int):
     params = world.Params(net=jax.tree.map(lambda p: p[..., None], net), world=w)
     reset_keys, run_keys = evaluate._split_keys(keys)
     state = with_firing(params, reset(params, reset_keys, pos, alpha))
-    advance = _frozen(params, run_keys)
+    advance = advancing(params, run_keys)
     frames = None
     if n_frames:
         def body(s, _):
-            s = advance(s)
+            s = advance(s)[0]
             return s, (s.pos, s.head, s.aperture)
 
         final, frames = jax.lax.scan(body, state, None, length=n_frames)
         frames = tuple(jnp.concatenate([a[None], b]) for a, b in zip((state.pos, state.head, state.aperture), frames))
     else:
-        final = jax.lax.while_loop(lambda s: ~jnp.all(s.done), advance, state)
+        final = jax.lax.while_loop(lambda s: ~jnp.all(s.done), lambda s: advance(s)[0], state)
     return final.grip_step, final.n_collisions, final.t, frames
 
 
