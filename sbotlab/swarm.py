@@ -223,16 +223,11 @@ def perceive(w: world.WorldParams, state: SwarmState, noise, gs_missed=None):
     nb = state.t.ndim
     geometry = sensors.relative(_pair(state.pos, nb), _pair(state.head, nb))
     forward, left, distance, bearing = geometry
-    cam = sensors.camera(
-        distance,
-        bearing,
-        w.radius,
-        w.camera_range,
-        _pair(noise[:, 0], nb) * (w.dist_noise * w.noise_scale),
-        _pair(noise[:, 1], nb) * (w.angle_noise * w.noise_scale),
-        w.camera_distance_gain,
-        w.camera_distance_bias,
-    )  # (2, 8, P, *B)
+    # Each pair's two views through today's camera: (2, 8, P, *B).
+    dist_noise, angle_noise = (_pair(noise[:, k], nb) * (scale * w.noise_scale) for k, scale in
+                               enumerate((w.dist_noise, w.angle_noise)))
+    cam = sensors.camera(distance, bearing, w.radius, w.camera_range, dist_noise, angle_noise,
+                         w.camera_distance_gain, w.camera_distance_bias)
     cam = nearest_in_sector(jnp.moveaxis(_views(jnp.moveaxis(cam, 1, 0), 0.0, nb), 0, 1), _views(distance, FAR, nb))
     cam = world.quantise(cam, w.camera_levels)
     gs = sensors.optical_barrier(distance - 2.0 * w.radius, bearing, w.gs_range, w.gs_half_angle)
@@ -322,12 +317,7 @@ def step(params: world.Params, state: SwarmState, key):
     grips = state.grips | new_grips
     t = state.t + 1
     new_state = SwarmState(
-        pos=pos,
-        head=head,
-        aperture=aperture,
-        ready=ready,
-        y=y,
-        t=t,
+        pos, head, aperture, ready, y, t,
         n_collisions=state.n_collisions + jnp.sum(penalised, axis=0, dtype=jnp.int32),
         grips=grips,
         grip_step=jnp.where(new_grips, t, state.grip_step),

@@ -80,6 +80,16 @@ def test_a_robot_gripping_a_gripper_makes_a_three_chain():
     assert final.done and final.n_collisions == 0
 
 
+def held(state, gripper, gripped):
+    """``state`` with robot ``gripper`` already gripping robot ``gripped`` (claws closed, the grip's step 1)."""
+    grips = np.zeros(state.grips.shape, bool)
+    grips[gripper, gripped] = True
+    aperture = np.asarray(state.aperture).copy()
+    aperture[gripper] = 0.0
+    return state._replace(grips=jnp.asarray(grips), ready=jnp.asarray(grips), aperture=jnp.asarray(aperture),
+                          grip_step=jnp.asarray(np.where(grips, 1, -1).astype(np.int32)))
+
+
 def test_a_gripped_structure_stops():
     # A grips B (B faces away and stands still); C stands 100 cm off, out of sight, so the trial runs on.
     s = placed([[-15.0, 0.0], [0.0, 0.0], [0.0, 100.0]], [0.0, 0.0, 90.0])
@@ -88,18 +98,18 @@ def test_a_gripped_structure_stops():
     t = int(final.grip_step[0, 1])
     assert 10 < t < 200
     np.testing.assert_array_equal(pos[t:], np.broadcast_to(pos[t - 1], pos[t:].shape))  # pos[k] is after step k + 1
-    # A's network still drives its wheels forward (it sees B ahead): the wheels are off.
-    assert (outputs[t:, 0, :2] > 0.99).all()
     assert final.aperture[0] == 0.0  # the claws stay closed on B
+    # A holds B, and both see a robot ahead (B sees C 30 cm off): both networks drive forward, nothing moves.
+    s = held(placed([[-11.9, 0.0], [0.0, 0.0], [30.0, 0.0]], [0.0, 0.0, 0.0]), 0, 1)
+    final, pos, outputs = rollout(gripper_controller(), s)
+    assert (outputs[:, :2, :2] > 0.99).all()
+    np.testing.assert_array_equal(pos, np.broadcast_to(np.asarray(s.pos), pos.shape))
+    assert final.n_collisions == 0 and final.grips.sum() == 1
 
 
 def test_a_gripped_robot_still_grips_with_its_own_gripper():
     # B (gripped by A from behind) faces C's back: B's own gripper grips C when C backs into its socket.
-    base = placed([[-11.9, 0.0], [0.0, 0.0], [12.9, 0.0]], [0.0, 0.0, 0.0])
-    grips = np.zeros((3, 3), bool)
-    grips[0, 1] = True
-    s = base._replace(grips=jnp.asarray(grips), grip_step=jnp.asarray(np.where(grips, 1, -1).astype(np.int32)),
-                      ready=jnp.asarray(grips), aperture=jnp.asarray([0.0, 1.0, 1.0], jnp.float32))
+    s = held(placed([[-11.9, 0.0], [0.0, 0.0], [12.9, 0.0]], [0.0, 0.0, 0.0]), 0, 1)
     # Every robot drives backwards slowly and closes its gripper once GS has been on a while.
     controller = gripper_controller()._replace(out_bias=jnp.asarray([-0.5, -0.5, 0.0], jnp.float32))
     final, pos, _ = rollout(controller, s, n_steps=200)
