@@ -354,6 +354,9 @@ class Result(NamedTuple):
     aperture: np.ndarray | None = None  # (T, max_steps + 1, N)
 
 
+_RING_BLOCK = 1024
+
+
 @partial(jax.jit, static_argnums=(2, 3))
 def _ring_draws(base, index, n_robots: int, n_orientations: int):
     def one(k):
@@ -379,7 +382,10 @@ def ring_starts(seed: int, n_robots: int, n_trials: int, spacing=SPACING_RANGE, 
     if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo <= hi):
         raise ValueError(f"spacing must satisfy 0 < low <= high, got {spacing!r}")
     base = jax.random.fold_in(jax.random.key(int(seed)), n_robots)
-    u, idx, keys = (np.asarray(a) for a in _ring_draws(base, jnp.arange(n_trials), n_robots, n_orient))
+    # Drawn in fixed blocks of trial indices (one compilation); each trial's draws depend on its index alone.
+    blocks = [_ring_draws(base, jnp.arange(start, start + _RING_BLOCK), n_robots, n_orient)
+              for start in range(0, n_trials, _RING_BLOCK)]
+    u, idx, keys = (np.concatenate([np.asarray(b[k]) for b in blocks])[:n_trials] for k in range(3))
     side = lo + (hi - lo) * u[:, 0].astype(np.float64)
     radius = side / (2.0 * np.sin(np.pi / n_robots))
     angle = 2.0 * np.pi * (u[:, 1:2].astype(np.float64) + np.arange(n_robots) / n_robots)

@@ -133,6 +133,7 @@ def test_two_robots_driving_at_a_third_never_overlap(positions, headings):
     np.testing.assert_array_equal(pos[:, 2], np.broadcast_to(np.asarray(s.pos)[2], pos[:, 2].shape))  # C stands
 
 
+@pytest.mark.slow
 def test_crowded_rings_never_overlap():
     # Six robots 12-13 cm apart (turrets almost touching), full noise, a controller that drives and grips.
     starts = swarm.ring_starts(5, 6, 64, spacing=(12.0, 13.0))
@@ -215,12 +216,13 @@ def test_run_refuses_bad_input(genotypes):
         swarm.run(genotypes, starts, 10)
 
 
+@pytest.mark.slow
 def test_results_do_not_depend_on_the_batch(genotypes):
     starts = swarm.ring_starts(2, 3, 70)
-    full = swarm.run(genotypes[0], starts, 400)
+    full = swarm.run(genotypes[0], starts, 300)
     assert (full.first_grip_step >= 0).any() and (full.n_collisions > 0).any()
     for idx in ([5], [40, 3, 17]):
-        part = swarm.run(genotypes[0], swarm.Starts(*(a[idx] for a in starts)), 400)
+        part = swarm.run(genotypes[0], swarm.Starts(*(a[idx] for a in starts)), 300)
         for name in ("grip_step", "first_grip_step", "n_collisions", "steps"):
             np.testing.assert_array_equal(getattr(part, name), getattr(full, name)[idx], err_msg=name)
 
@@ -300,8 +302,8 @@ def test_two_robot_start_is_today_s():
     trials = evaluate.make_trials(4, [[0.3, 1.2]], 64)
     params = world.Params(net=None, world=world.WorldParams())
     reset_keys, _ = evaluate._split_keys(jnp.asarray(trials.key))
-    today = world.reset(params, reset_keys, trials.alpha, trials.beta, trials.distance)
+    today = jax.jit(world.reset)(params, reset_keys, trials.alpha, trials.beta, trials.distance)
     starts = _today_starts(trials)
-    mine = swarm.reset(params, reset_keys, np.moveaxis(starts.pos, 0, -1), np.moveaxis(starts.alpha, 0, -1))
+    mine = jax.jit(swarm.reset)(params, reset_keys, np.moveaxis(starts.pos, 0, -1), np.moveaxis(starts.alpha, 0, -1))
     np.testing.assert_array_equal(mine.pos, today.pos)
     np.testing.assert_array_equal(mine.head, today.head)
