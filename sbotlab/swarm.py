@@ -172,8 +172,8 @@ def connected(grips):
     linked = grips | jnp.swapaxes(grips, 0, 1)
     reached = jnp.arange(n).reshape((n,) + (1,) * (grips.ndim - 2)) == 0  # robot 0
     reached = jnp.broadcast_to(reached, grips.shape[1:])
-    for _ in range(n - 1):
-        reached = reached | jnp.any(linked & reached[:, None], axis=0)
+    # A loop, not unrolled: unrolled, XLA fuses the rounds and recomputes each round inside the next.
+    reached = jax.lax.fori_loop(0, n - 1, lambda _, r: r | jnp.any(linked & r[:, None], axis=0), reached)
     return jnp.all(reached, axis=0)
 
 
@@ -315,13 +315,15 @@ def step(params: world.Params, state: SwarmState, key):
     closed_on = ready & (aperture <= 0.0)[:, None] & ~gripping[:, None]
     new_grips = closed_on & (jnp.cumsum(closed_on, axis=1) == 1)  # one gripper: one robot
     grips = state.grips | new_grips
+    # The structures change only with a new grip: most steps skip the connectivity test.
+    joined = jax.lax.cond(jnp.any(new_grips), connected, lambda g: jnp.zeros(g.shape[2:], bool), grips)
     t = state.t + 1
     new_state = SwarmState(
         pos, head, aperture, ready, y, t,
         n_collisions=state.n_collisions + jnp.sum(penalised, axis=0, dtype=jnp.int32),
         grips=grips,
         grip_step=jnp.where(new_grips, t, state.grip_step),
-        done=connected(grips) | (t >= w.max_steps),
+        done=state.done | joined | (t >= w.max_steps),
         firing=firing,
     )
     info = StepInfo(inputs=inputs, outputs=outputs, collisions=jnp.sum(penalised, axis=0, dtype=jnp.int32),
