@@ -347,8 +347,8 @@ class Result(NamedTuple):
 
     grip_step: np.ndarray  # (T, N, N) int32: step at which robot i gripped robot j, -1 never
     first_grip_step: np.ndarray  # (T,) int32, -1 none
-    n_collisions: np.ndarray  # (T,) int32 penalised collisions
-    steps: np.ndarray  # (T,) int32 steps run (trial end)
+    n_collisions: np.ndarray  # (T,) int32 penalised collisions: pairs per step (for N = 2 today's count)
+    steps: np.ndarray  # (T,) int32 steps run (trial end: one structure, or max_steps)
     # Only with run(..., frames=True): step 0 is the start, step s the state after s steps;
     # after a trial's end its final state repeats.
     pos: np.ndarray | None = None  # (T, max_steps + 1, N, 2)
@@ -463,6 +463,8 @@ def run(genotype, starts: Starts, max_steps: int, world_overrides=None, noise_sc
     Each trial's result is independent of its batch (per-trial keys, batches
     padded to a multiple of evaluate.PAD_MULTIPLE rows).  ``frames`` adds
     every step's positions, headings and apertures; the results are the same.
+    ``world_overrides`` are WorldParams fields, except max_steps (an argument)
+    and max_collisions (there is no collision limit).
     """
     g = ctrnn.validate_genotypes(genotype)
     if g.shape[0] != 1:
