@@ -172,8 +172,8 @@ def connected(grips):
     linked = grips | jnp.swapaxes(grips, 0, 1)
     reached = jnp.arange(n).reshape((n,) + (1,) * (grips.ndim - 2)) == 0  # robot 0
     reached = jnp.broadcast_to(reached, grips.shape[1:])
-    for _ in range(n - 1):
-        reached = reached | jnp.any(linked & reached[:, None], axis=0)
+    # A loop, not unrolled: unrolled, XLA fuses the rounds and recomputes each round inside the next.
+    reached = jax.lax.fori_loop(0, n - 1, lambda _, r: r | jnp.any(linked & r[:, None], axis=0), reached)
     return jnp.all(reached, axis=0)
 
 
@@ -223,16 +223,11 @@ def perceive(w: world.WorldParams, state: SwarmState, noise, gs_missed=None):
     nb = state.t.ndim
     geometry = sensors.relative(_pair(state.pos, nb), _pair(state.head, nb))
     forward, left, distance, bearing = geometry
-    cam = sensors.camera(
-        distance,
-        bearing,
-        w.radius,
-        w.camera_range,
-        _pair(noise[:, 0], nb) * (w.dist_noise * w.noise_scale),
-        _pair(noise[:, 1], nb) * (w.angle_noise * w.noise_scale),
-        w.camera_distance_gain,
-        w.camera_distance_bias,
-    )  # (2, 8, P, *B)
+    # Each pair's two views through today's camera: (2, 8, P, *B).
+    dist_noise, angle_noise = (_pair(noise[:, k], nb) * (scale * w.noise_scale) for k, scale in
+                               enumerate((w.dist_noise, w.angle_noise)))
+    cam = sensors.camera(distance, bearing, w.radius, w.camera_range, dist_noise, angle_noise,
+                         w.camera_distance_gain, w.camera_distance_bias)
     cam = nearest_in_sector(jnp.moveaxis(_views(jnp.moveaxis(cam, 1, 0), 0.0, nb), 0, 1), _views(distance, FAR, nb))
     cam = world.quantise(cam, w.camera_levels)
     gs = sensors.optical_barrier(distance - 2.0 * w.radius, bearing, w.gs_range, w.gs_half_angle)
@@ -320,18 +315,15 @@ def step(params: world.Params, state: SwarmState, key):
     closed_on = ready & (aperture <= 0.0)[:, None] & ~gripping[:, None]
     new_grips = closed_on & (jnp.cumsum(closed_on, axis=1) == 1)  # one gripper: one robot
     grips = state.grips | new_grips
+    # The structures change only with a new grip: most steps skip the connectivity test.
+    joined = jax.lax.cond(jnp.any(new_grips), connected, lambda g: jnp.zeros(g.shape[2:], bool), grips)
     t = state.t + 1
     new_state = SwarmState(
-        pos=pos,
-        head=head,
-        aperture=aperture,
-        ready=ready,
-        y=y,
-        t=t,
+        pos, head, aperture, ready, y, t,
         n_collisions=state.n_collisions + jnp.sum(penalised, axis=0, dtype=jnp.int32),
         grips=grips,
         grip_step=jnp.where(new_grips, t, state.grip_step),
-        done=connected(grips) | (t >= w.max_steps),
+        done=state.done | joined | (t >= w.max_steps),
         firing=firing,
     )
     info = StepInfo(inputs=inputs, outputs=outputs, collisions=jnp.sum(penalised, axis=0, dtype=jnp.int32),
@@ -355,13 +347,16 @@ class Result(NamedTuple):
 
     grip_step: np.ndarray  # (T, N, N) int32: step at which robot i gripped robot j, -1 never
     first_grip_step: np.ndarray  # (T,) int32, -1 none
-    n_collisions: np.ndarray  # (T,) int32 penalised collisions
-    steps: np.ndarray  # (T,) int32 steps run (trial end)
+    n_collisions: np.ndarray  # (T,) int32 penalised collisions: pairs per step (for N = 2 today's count)
+    steps: np.ndarray  # (T,) int32 steps run (trial end: one structure, or max_steps)
     # Only with run(..., frames=True): step 0 is the start, step s the state after s steps;
     # after a trial's end its final state repeats.
     pos: np.ndarray | None = None  # (T, max_steps + 1, N, 2)
     head: np.ndarray | None = None  # (T, max_steps + 1, N, 2)
     aperture: np.ndarray | None = None  # (T, max_steps + 1, N)
+
+
+_RING_BLOCK = 1024
 
 
 @partial(jax.jit, static_argnums=(2, 3))
@@ -389,7 +384,10 @@ def ring_starts(seed: int, n_robots: int, n_trials: int, spacing=SPACING_RANGE, 
     if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo <= hi):
         raise ValueError(f"spacing must satisfy 0 < low <= high, got {spacing!r}")
     base = jax.random.fold_in(jax.random.key(int(seed)), n_robots)
-    u, idx, keys = (np.asarray(a) for a in _ring_draws(base, jnp.arange(n_trials), n_robots, n_orient))
+    # Drawn in fixed blocks of trial indices (one compilation); each trial's draws depend on its index alone.
+    blocks = [_ring_draws(base, jnp.arange(start, start + _RING_BLOCK), n_robots, n_orient)
+              for start in range(0, n_trials, _RING_BLOCK)]
+    u, idx, keys = (np.concatenate([np.asarray(b[k]) for b in blocks])[:n_trials] for k in range(3))
     side = lo + (hi - lo) * u[:, 0].astype(np.float64)
     radius = side / (2.0 * np.sin(np.pi / n_robots))
     angle = 2.0 * np.pi * (u[:, 1:2].astype(np.float64) + np.arange(n_robots) / n_robots)
@@ -430,10 +428,11 @@ def _validate_starts(starts: Starts, radius: float) -> Starts:
 _RESULT_STATE = ("pos", "head", "aperture", "t", "n_collisions", "grips", "grip_step", "done")
 
 
-def _frozen(params, run_keys):
+def advancing(params, run_keys):
+    """One step of a run: ``state -> (state, info)``, a finished trial keeping its results (_RESULT_STATE)."""
     def advance(s):
-        new, _ = step(params, s, run_keys)
-        return new._replace(**{k: jnp.where(s.done, getattr(s, k), getattr(new, k)) for k in _RESULT_STATE})
+        new, info = step(params, s, run_keys)
+        return new._replace(**{k: jnp.where(s.done, getattr(s, k), getattr(new, k)) for k in _RESULT_STATE}), info
 
     return advance
 
@@ -444,17 +443,17 @@ def _run_rows(net, pos, alpha, keys, w, n_frames: int):
     params = world.Params(net=jax.tree.map(lambda p: p[..., None], net), world=w)
     reset_keys, run_keys = evaluate._split_keys(keys)
     state = with_firing(params, reset(params, reset_keys, pos, alpha))
-    advance = _frozen(params, run_keys)
+    advance = advancing(params, run_keys)
     frames = None
     if n_frames:
         def body(s, _):
-            s = advance(s)
+            s = advance(s)[0]
             return s, (s.pos, s.head, s.aperture)
 
         final, frames = jax.lax.scan(body, state, None, length=n_frames)
         frames = tuple(jnp.concatenate([a[None], b]) for a, b in zip((state.pos, state.head, state.aperture), frames))
     else:
-        final = jax.lax.while_loop(lambda s: ~jnp.all(s.done), advance, state)
+        final = jax.lax.while_loop(lambda s: ~jnp.all(s.done), lambda s: advance(s)[0], state)
     return final.grip_step, final.n_collisions, final.t, frames
 
 
@@ -464,6 +463,8 @@ def run(genotype, starts: Starts, max_steps: int, world_overrides=None, noise_sc
     Each trial's result is independent of its batch (per-trial keys, batches
     padded to a multiple of evaluate.PAD_MULTIPLE rows).  ``frames`` adds
     every step's positions, headings and apertures; the results are the same.
+    ``world_overrides`` are WorldParams fields, except max_steps (an argument)
+    and max_collisions (there is no collision limit).
     """
     g = ctrnn.validate_genotypes(genotype)
     if g.shape[0] != 1:
