@@ -6,6 +6,8 @@ VENV := .venv
 STAMP := $(VENV)/.installed
 SCALE ?=
 SNAKEMAKE_ARGS ?=
+# One test worker more than cores: several tests spend part of their time waiting on processes.
+TEST_WORKERS ?= $(shell echo $$(( $$(nproc) + 1 )))
 
 .PHONY: reproduce test venv clean-venv
 
@@ -23,7 +25,7 @@ reproduce: $(STAMP)
 	$(VENV)/bin/snakemake --cores 2 $(if $(SCALE),--config scale=$(SCALE)) $(SNAKEMAKE_ARGS)
 
 test: $(STAMP)
-	SBOTLAB_JAX_CACHE=$(CURDIR)/.cache/jax $(VENV)/bin/python -m pytest -q -n auto --dist loadgroup
+	SBOTLAB_JAX_CACHE=$(CURDIR)/.cache/jax $(VENV)/bin/python -m pytest -q -n $(TEST_WORKERS) --dist loadgroup
 
 clean-venv:
 	rm -rf $(VENV)

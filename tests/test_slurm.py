@@ -5,12 +5,15 @@ daemon); the workflow then runs at the test scale through profiles/slurm, with
 tests/slurm/profile on top (job status from squeue).  Skipped where there is no
 sbatch, so `make test` passes on a laptop; CI installs slurm-wlm and munge.
 
-Through SLURM go the jobs that compute (target `datasets`: every dataset of the
-DAG) and one job of each other kind (a figure, a chapter).  The rest of the
-book's jobs are the same two rules with other wildcards; the local run of the
-whole DAG (``e2e_root``) builds them.  Each SLURM job here costs two Snakemake
-start-ups (the job script's and its job step's), about 4 s of CPU on these
-2-core machines, which is why the whole book is not sent through as well.
+Through SLURM go every job that computes a dataset of the main pipeline (target
+`datasets`, without the sensitivity variants' re-runs of the same stages:
+``--omit-from variant_evolve``) and one job of each other kind (a figure, a
+chapter).  The variants' jobs and the rest of the book's jobs run the same
+commands with other settings or wildcards; the local run of the whole DAG
+(``e2e_root``) builds them, and a dry run checks that every job of the whole DAG
+asks for a runtime and memory.  Each SLURM job here costs two Snakemake start-ups
+(the job script's and its job step's), about 4 s of CPU on these 2-core machines,
+which is why not every job is sent through.
 """
 from __future__ import annotations
 
@@ -39,8 +42,9 @@ on_cluster = [
 
 SLURM_DIR = REPO / "tests" / "slurm"
 PROFILE_ARGS = ("--profile", "profiles/slurm", "--profile", "tests/slurm/profile")
-# Every dataset, and one figure and one chapter job.
-TARGETS = ("datasets", "figures/test/fig5.png", "book/_executed/test/noise.ipynb")
+# Every dataset but the variants', one figure job and one chapter job.
+TARGETS = ("datasets", "figures/test/fig5.png", "book/_executed/test/noise.ipynb", "--omit-from", "variant_evolve")
+VARIANT_DATASETS = ("data/test/variants/", "data/test/variants_summary.nc")
 SUBMITTED = re.compile(r"Job (\d+) has been submitted with SLURM jobid (\d+) \(log: (.+)\)\.")
 RUN_ID = re.compile(r"SLURM run ID: (\S+)")
 
@@ -164,8 +168,14 @@ def test_workflow_through_slurm(slurm_env, request, tmp_path_factory, capsys):
     """Every job that makes a dataset of the test-scale DAG, a figure job and a chapter job go through sbatch
     with their rule's runtime and memory, and the datasets are bitwise those of the local `--cores 2` run."""
     root = copy_worktree(tmp_path_factory.mktemp("slurm-run") / "sbotlab")
+    whole = planned_jobs(root, targets=())
+    lacking = sorted(c for c, job in whole.items() if job["rule"] not in ("all", "workflow_config")
+                     and not (job["runtime"] > 0 and job["mem_mb"] > 0))
+    assert not lacking, f"jobs of the DAG without a runtime and memory for SLURM: {lacking}"
     plan = planned_jobs(root)
-    assert {"evolve", "select_chunk", "posteval", "figure", "book_notebook"} <= {job["rule"] for job in plan.values()}
+    assert {"evolve", "select_chunk", "posteval", "scalability", "figure", "book_notebook"} <= {
+        job["rule"] for job in plan.values()}
+    assert not any(job["rule"].startswith("variant") for job in plan.values())
     started = time.monotonic()
     proc = run_snakemake(root, slurm_env, *PROFILE_ARGS, *TARGETS, "--config", "scale=test")
     elapsed = time.monotonic() - started
@@ -197,13 +207,13 @@ def test_workflow_through_slurm(slurm_env, request, tmp_path_factory, capsys):
     # test worker: asked for only now, it ran beside the SLURM run)
     e2e_root = request.getfixturevalue("e2e_root")
     local, cluster = digests(e2e_root), digests(root)
-    assert cluster.keys() == local.keys()
-    differ = [path for path in local if cluster[path] != local[path]]
+    assert set(cluster) == {path for path in local if not path.startswith(VARIANT_DATASETS)}
+    differ = [path for path in cluster if cluster[path] != local[path]]
     assert not differ, f"datasets differ between the SLURM run and the local --cores 2 run: {differ}"
 
     rules = sorted({job["rule"] for job in plan.values()})
     with capsys.disabled():
-        print(f"\nSLURM: test-scale datasets, a figure and a chapter completed through SLURM in {elapsed:.0f} s: "
+        print(f"\nSLURM: the test scale's datasets (variants aside), a figure and a chapter completed through SLURM in {elapsed:.0f} s: "
               f"{len(submitted)} jobs submitted "
               f"({len(rules)} rules; {len(local_rules)} local: {', '.join(sorted(local_rules))}), all COMPLETED; "
               f"{len(cluster)} datasets bitwise equal to the local --cores 2 run")
