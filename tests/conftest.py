@@ -6,8 +6,8 @@ without the marker that starts one fails (``_pipeline_processes_need_the_slow_ma
 
 `make test` runs the suite in parallel test workers (pytest-xdist, ``-n auto --dist
 loadgroup``).  ``e2e_root`` is built once for all of them: the first worker that needs
-it builds it under a file lock, the others wait and reuse it.  The SLURM tests are
-collected first, so the longest chain (the cluster run) starts at once, beside the rest.
+it builds it under a file lock, the others wait and reuse it.  ``pytest_collection_modifyitems`` orders
+the tests so that the longest chains (the cluster run, the build) start at once.
 """
 from __future__ import annotations
 
@@ -89,7 +89,22 @@ def snakemake(root: Path, *args, timeout=900, check=True):
 
 
 def pytest_collection_modifyitems(items):
-    items.sort(key=lambda item: item.get_closest_marker("slurm") is None)  # stable: slurm tests first
+    """Order for the parallel workers: the SLURM tests (the longest chain), one test that needs the
+    test-scale build (so that it starts at once), every test that does not, then the rest of those
+    that do: a worker then waits on the build only once no other test is left."""
+    def needs_build(item):  # built_html (test_browser) asks for e2e_root unless given a built book
+        return bool({"e2e_root", "built_html"} & set(getattr(item, "fixturenames", ())))
+
+    first = next(filter(needs_build, items), None)
+
+    def rank(item):
+        if item.get_closest_marker("slurm") is not None:
+            return 0
+        if item is first:
+            return 1
+        return 3 if needs_build(item) else 2
+
+    items.sort(key=rank)  # stable: collection order within each rank
 
 
 @pytest.fixture(scope="session")

@@ -35,6 +35,9 @@ import pytest
 from sbotlab import book_dag, book_run
 from sbotlab.plots.common import MIN_FONT_KEY
 
+# One test worker renders the pages once (the module's fixture) for all of its tests.
+pytestmark = pytest.mark.xdist_group("browser")
+
 REPO = Path(__file__).resolve().parents[1]
 
 CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")

@@ -71,6 +71,7 @@ def test_scale_estimate(e2e_root):
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("estimate")  # one worker samples the estimate once for both
 def test_projected_cpu_time_at_the_test_scale_is_within_30_percent_of_the_measured_jobs(e2e_root, test_scale_estimate):
     """The per-job costs, in CPU time: what a job costs whatever else the machine runs."""
     measured = _benchmark_seconds(e2e_root, "cpu_time")
@@ -87,6 +88,7 @@ def test_projected_cpu_time_at_the_test_scale_is_within_30_percent_of_the_measur
                           "heavier load (234 s of CPU, 6 % below). Jobs are single-threaded, so on an idle machine the two "
                           "should be close; no idle machine was available to show it",
                    strict=False)
+@pytest.mark.xdist_group("estimate")  # one worker samples the estimate once for both
 def test_projection_at_the_test_scale_is_within_30_percent_of_the_measured_jobs(e2e_root, test_scale_estimate):
     measured = _benchmark_seconds(e2e_root)
     assert measured > 0
