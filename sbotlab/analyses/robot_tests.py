@@ -63,7 +63,6 @@ KIND_FLAGS = {"flag_values": np.arange(len(protocol.ATTEMPT_KINDS), dtype=np.int
               "flag_meanings": " ".join(protocol.ATTEMPT_KINDS)}
 EXAMPLES = ("I1", "I2")  # recoveries animated in the chapter: a first attempt of this kind, then a grip
 SWEEP_DISTANCE = 30.0  # cm: the sweep's tests start as B30 and R30 do
-GIF_FRAMES = 80
 
 
 # ---------------------------------------------------------------- conditions
@@ -318,11 +317,6 @@ def example_traces(genotype, ds: xr.Dataset, results: dict) -> xr.Dataset:
         coords={"example": ("example", list(EXAMPLES), {"long_name": "kind of the failed first attempt"}),
                 "step": ("step", np.arange(n_steps))},
     )
-
-
-def gif_stride(end_step: int) -> int:
-    """Steps between an animation's frames: every fourth step, or sparser to keep to about GIF_FRAMES frames."""
-    return max(4, -(-int(end_step) // GIF_FRAMES))
 
 
 def as_snapshots(ds: xr.Dataset, kind: str) -> xr.Dataset:

@@ -56,7 +56,6 @@ from .trials import load_chosen_genotype
 
 EXAMPLES = ("structure", "failure")  # the animated trials: one that formed one structure, one that did not
 EXAMPLE_N = 4  # robots in the animated trials (the configured N closest to it)
-GIF_FRAMES = 80
 EXAMPLE_RULE = ("structure: of the N closest to 4, the trial that formed one structure earliest (without one, the "
                 "trial with the largest structure, earliest); failure: of those that did not, the one whose largest "
                 "structure is smallest, then with the fewest grips, then the first")
@@ -333,11 +332,6 @@ def example_traces(genotype, ds: xr.Dataset, runs: dict, time_cap: int) -> xr.Da
         coords={"example": ("example", list(EXAMPLES), {"long_name": "kind of example trial"}),
                 "step": ("step", np.arange(n_steps, dtype=np.int64))},
     )
-
-
-def gif_stride(end_step: int) -> int:
-    """Steps between an animation's frames: every fourth step, or sparser to keep to about GIF_FRAMES frames."""
-    return max(4, -(-int(end_step) // GIF_FRAMES))
 
 
 # ---------------------------------------------------------------- summaries (the chapter's tables and figures)

@@ -152,6 +152,25 @@ def scale_words(config: dict) -> str:
     )
 
 
+def arena_axes(ax, limits) -> None:
+    """Axes of a top view of the arena: ``limits`` ((x0, x1), (y0, y1)) in cm, equal scales, small labels."""
+    (x0, x1), (y0, y1) = limits
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal")
+    ax.tick_params(labelsize=SMALL_PT)
+    ax.set_xlabel("x (cm)", fontsize=SMALL_PT)
+    ax.set_ylabel("y (cm)", fontsize=SMALL_PT, labelpad=0)
+
+
+GIF_FRAMES = 80  # about this many frames in a long trial's animation
+
+
+def gif_stride(end_step: int) -> int:
+    """Steps between an animation's frames: every fourth step, or sparser to keep to about GIF_FRAMES frames."""
+    return max(4, -(-int(end_step) // GIF_FRAMES))
+
+
 def scale_caption(config: dict) -> str:
     """One line naming the scale a figure was made at ("" when figures do not draw it)."""
     if not config or not _SCALE_IN_FIGURES[0]:

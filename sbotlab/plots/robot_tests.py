@@ -13,7 +13,7 @@ import numpy as np
 
 from .. import paper
 from ..analyses import robot_tests as rt
-from .common import PAGE_WIDTH_IN, PALETTE, SMALL_PT, Animation, scale_caption
+from .common import PAGE_WIDTH_IN, PALETTE, SMALL_PT, Animation, gif_stride, scale_caption
 
 ATTEMPT_LABELS = ("1st", "2nd", "3rd", "later", "failures", "unresolved")
 
@@ -93,7 +93,7 @@ def animate_recovery(ds, kind: str) -> Animation:
     from .trial import animate_trial
 
     snap = rt.as_snapshots(ds, kind)
-    stride = rt.gif_stride(int(snap.end_step.values[0])) if snap.sizes.get("trial") else 4
+    stride = gif_stride(int(snap.end_step.values[0])) if snap.sizes.get("trial") else 4
     missing = f"No trial of this controller failed its first attempt as {kind} and then connected."
     return animate_trial(snap, example=kind, title=f"{kind} recovery", missing=missing, step_stride=stride)
 

@@ -16,7 +16,7 @@ import textwrap
 import numpy as np
 
 from ..analyses import scalability as sc
-from .common import PAGE_WIDTH_IN, PALETTE, SMALL_PT, Animation, scale_caption
+from .common import PAGE_WIDTH_IN, PALETTE, SMALL_PT, Animation, arena_axes, gif_stride, scale_caption
 
 SHAPE_NS = (3, 4)  # the numbers of robots whose shapes are shown
 
@@ -133,7 +133,7 @@ def animate_example(ds, kind: str, title: str, fps: int = 8) -> Animation:
     dt = float(ds.attrs.get("dt_s", w.dt))
     limits = _limits(pos, end, w.radius + 3)
     colors = [PALETTE[i % len(PALETTE)] for i in range(n)]
-    stride = sc.gif_stride(end)
+    stride = gif_stride(end)
     frames = list(range(0, end + 1, stride))
     if frames[-1] != end:
         frames.append(end)
@@ -152,13 +152,7 @@ def animate_example(ds, kind: str, title: str, fps: int = 8) -> Animation:
         for i, j in held:
             ax.annotate("", xy=pos[step, j], xytext=pos[step, i], zorder=8,
                         arrowprops={"arrowstyle": "->", "color": "black", "linewidth": 1.5})
-        (x0, x1), (y0, y1) = limits
-        ax.set_xlim(x0, x1)
-        ax.set_ylim(y0, y1)
-        ax.set_aspect("equal")
-        ax.tick_params(labelsize=SMALL_PT)
-        ax.set_xlabel("x (cm)", fontsize=SMALL_PT)
-        ax.set_ylabel("y (cm)", fontsize=SMALL_PT, labelpad=0)
+        arena_axes(ax, limits)
         ax.set_title(f"{head}\nt = {step * dt:.1f} s, {len(held)} grip(s) (arrow: gripper to gripped)",
                      fontsize=SMALL_PT, loc="left")
         return ()

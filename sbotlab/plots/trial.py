@@ -24,7 +24,7 @@ import matplotlib.pyplot as plt
 from matplotlib.patches import Circle, Polygon
 
 from ..world import WorldParams
-from .common import PAGE_WIDTH_IN, PALETTE, SMALL_PT, Animation, scale_caption
+from .common import PAGE_WIDTH_IN, PALETTE, SMALL_PT, Animation, arena_axes, scale_caption
 
 _W = WorldParams()
 ROBOT_COLORS = {"L": PALETTE[0], "R": PALETTE[1]}
@@ -108,13 +108,7 @@ def draw_state(ax, tr, step, limits=None, title=None):
     if len(hits):
         mid = pos[hits].mean(axis=1)
         ax.scatter(mid[:, 0], mid[:, 1], marker="x", color="crimson", s=40, zorder=7, linewidths=1.5)
-    (x0, x1), (y0, y1) = limits or _limits(tr, T)
-    ax.set_xlim(x0, x1)
-    ax.set_ylim(y0, y1)
-    ax.set_aspect("equal")
-    ax.tick_params(labelsize=SMALL_PT)
-    ax.set_xlabel("x (cm)", fontsize=SMALL_PT)
-    ax.set_ylabel("y (cm)", fontsize=SMALL_PT, labelpad=0)
+    arena_axes(ax, limits or _limits(tr, T))
     ap = " / ".join(f"{a:.1f}" for a in aperture[step])
     label = f"t = {step * _W.dt:.1f} s\naperture L/R {ap}"
     ax.set_title(f"{title}\n{label}" if title else label, fontsize=SMALL_PT, loc="left")
