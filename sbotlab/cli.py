@@ -41,6 +41,8 @@ COMMANDS = {
                      "evaluate one chunk of the selection pool on the Theta_n trial set"),
     "select-merge": ("sbotlab.analyses.selection:merge_arguments",
                      "merge the selection chunks and choose the controller"),
+    "race-sample": ("sbotlab.analyses.selection:race_sample_arguments",
+                    "race one chunk of this pool at another scale's selection settings (for the estimate)"),
     "posteval": ("sbotlab.analyses.posteval:posteval_arguments",
                  "post-evaluate the chosen controller on Theta_8 (Fig. 4)"),
     "snapshots": ("sbotlab.analyses.posteval:snapshots_arguments",

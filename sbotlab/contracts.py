@@ -225,6 +225,8 @@ def _history(lead: str) -> dict[str, Var]:
         "mean_fitness": var(lead + "generation", "float64", "1"),
         "min_fitness": var(lead + "generation", "float64", "1"),
         "best_genotype": var(lead + "generation gene", "float32", "1"),
+        # the trial-steps the generation simulated (each trial until it ended); -1: not recorded
+        "trial_steps": var(lead + "generation", "int64", "1"),
     }
 
 
@@ -317,6 +319,8 @@ CHECKPOINT = Contract(
     "checkpoint", "checkpoints/run*.nc", "an evolutionary run's checkpoint (sbotlab evolve)",
     coords={"generation": var("generation", "int64")},
     data_vars={**_history(""),
+               # absent in checkpoints written before the record existed: resumed as -1
+               "trial_steps": var("generation", "int64", "1", optional=True),
                "population": var("individual gene", "float32"),
                # the last evaluated generation: absent before generation 1
                "final_population": var("individual gene", "float32", optional=True),
@@ -339,6 +343,14 @@ SELECTION_CHUNK = Contract(
     coords={**_MEMBER_COORDS, **_DUPLET_COORDS},
     data_vars=_MEMBER_VARS,
     attrs={**_SELECTION_SETTINGS, "chunk": "int", "race_round_trials": "ints", "eval_seconds": "float"},
+)
+
+RACE_SAMPLE = Contract(
+    "race_sample", "race_sample.nc",
+    "one chunk of the pool raced at another scale's selection settings, for the estimate (sbotlab race-sample)",
+    coords=SELECTION_CHUNK.coords,
+    data_vars=SELECTION_CHUNK.data_vars,
+    attrs={**SELECTION_CHUNK.attrs, "sample_of": "str", "sample_members_per_chunk": "int"},
 )
 
 SELECTION = Contract(
@@ -640,7 +652,7 @@ SCALABILITY = Contract(
 )
 
 CONTRACTS: dict[str, Contract] = {c.name: c for c in (
-    RUN, CHECKPOINT, EVOLUTION, SELECTION_CHUNK, SELECTION, POSTEVAL, SNAPSHOTS, NOISE_SWEEP, NOISE_BREAKDOWN,
+    RUN, CHECKPOINT, EVOLUTION, SELECTION_CHUNK, RACE_SAMPLE, SELECTION, POSTEVAL, SNAPSHOTS, NOISE_SWEEP, NOISE_BREAKDOWN,
     TRACES, PHASES, POOL_ROLES, VARIANTS_SUMMARY, ROBOT_TESTS, SCALABILITY,
 )}
 
@@ -685,6 +697,7 @@ load_run = RUN.load
 load_checkpoint = CHECKPOINT.load
 load_evolution = EVOLUTION.load
 load_selection_chunk = SELECTION_CHUNK.load
+load_race_sample = RACE_SAMPLE.load
 load_selection = SELECTION.load
 load_posteval = POSTEVAL.load
 load_snapshots = SNAPSHOTS.load

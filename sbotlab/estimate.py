@@ -40,7 +40,6 @@ import tempfile
 import time
 from pathlib import Path
 
-
 from . import paper
 from .cli import UsageError, check_positive
 
@@ -75,7 +74,7 @@ chapter.show_figure(fig, "a sample figure")
 """
 # Rules whose jobs run the engine, figure rules, and chapters; any other rule is a data job.
 # A variant's rule (variant_<rule>) is costed as <rule>.
-ENGINE_RULES = ("evolve", "evolve_runs", "select_chunk", "posteval", "noise_sweep", "noise_breakdown", "phases",
+ENGINE_RULES = ("evolve", "evolve_runs", "select_chunk", "race_sample", "posteval", "noise_sweep", "noise_breakdown", "phases",
                 "traces", "snapshots", "pool_roles", "robot_tests", "scalability", "book_engine_speed")
 # Rules whose trials all run to the robot-test protocol's time cap (frozen once they end).
 TIME_CAP_RULES = ("robot_tests", "scalability")
@@ -103,14 +102,22 @@ def pool_size(config: dict, pooled_runs: int) -> int:
     return int(pooled_runs) * per_run
 
 
-def chunk_runtime_minutes(config: dict, seconds_per_trial: float = 3e-4, safety: float = 2.0) -> int:
+def default_pooled_runs(config: dict) -> int:
+    """Runs assumed to reach the selection pool: the paper pooled the 4 of its 20 runs that reached F = 100."""
+    return min(int(config["evolution"]["runs"]), paper.value(paper.EVOLUTION, "runs_reaching_F100"))
+
+
+def chunk_runtime_minutes(config: dict, seconds_per_trial: float = 3e-4, safety: float = 2.0,
+                          pooled_runs: int | None = None) -> int:
     """Upper bound on one select-chunk job's runtime (minutes) for a workflow config: Snakemake's ``runtime``.
 
-    Assumes every run is pooled and ``seconds_per_trial`` on one core (a
-    trial that lasts all 250 steps), times ``safety``, plus 5 minutes.
+    Assumes ``pooled_runs`` pooled (default: every run) and
+    ``seconds_per_trial`` on one core (a trial that lasts all 250 steps),
+    times ``safety``, plus 5 minutes.
     """
     sel = config["selection"]
-    members = -(-pool_size(config, int(config["evolution"]["runs"])) // int(sel["chunks"]))
+    pooled = int(config["evolution"]["runs"]) if pooled_runs is None else int(pooled_runs)
+    members = -(-pool_size(config, pooled) // int(sel["chunks"]))
     trials = _pairs(int(sel["theta_n"])) * int(sel["trials_per_duplet"])
     return max(10, int(members * trials * seconds_per_trial / 60 * safety) + 5)
 
@@ -134,6 +141,14 @@ def job_trials(rule: str, config: dict, pooled_runs: int, racing_fraction: float
         n = _pairs(int(sel["theta_n"])) * int(sel["trials_per_duplet"])
         fraction = racing_fraction if sel.get("method", "exhaustive") == "racing" else 1.0
         return pool_size(config, pooled_runs) / int(sel["chunks"]) * n * fraction
+    if rule == "race_sample":  # one chunk of the paper scale's size, raced at its settings, on this scale's pool
+        from .config import workflow_config
+
+        target = workflow_config(overrides={"scale": "paper"})
+        ts = target["selection"]
+        per_chunk = -(-pool_size(target, default_pooled_runs(target)) // int(ts["chunks"]))
+        here = pooled_runs * max(0, int(ev["generations"]) - int(sel["first_generation"])) // int(ts["stride"])
+        return min(here, per_chunk) * _pairs(int(ts["theta_n"])) * int(ts["trials_per_duplet"]) * racing_fraction
     if rule == "posteval":
         return _pairs(int(pe["theta_n"])) * int(pe["trials_per_duplet"])
     if rule == "noise_sweep":
@@ -240,9 +255,75 @@ def racing_fraction_from(path) -> float | None:
     import xarray as xr
 
     with xr.open_dataset(path) as ds:
-        if ds.attrs.get("method") != "racing" or "trials_evaluated" not in ds:
-            return None
-        return float(ds["trials_evaluated"].sum()) / (ds.sizes["member"] * int(ds.attrs["n_trials"]))
+        return racing_fraction_from_dataset(ds)
+
+
+def racing_fraction_from_dataset(ds) -> float | None:
+    """Member-trials run / member-trials exhaustive of a selection or chunk dataset; None if not raced."""
+    if ds.attrs.get("method") != "racing" or "trials_evaluated" not in ds:
+        return None
+    return float(ds["trials_evaluated"].sum()) / (ds.sizes["member"] * int(ds.attrs["n_trials"]))
+
+
+# Engine rules whose trials' mean length a finished build measured (``--measured-from``), and where:
+# the evolution's own record, the chosen controller's post-evaluation (it and the selection pool's
+# members are late generations' best genotypes, on Theta_8), the noise sweep, the phase trials.
+MEASURED_LENGTH = {"evolve": "evolution", "evolve_runs": "evolution", "select_chunk": "controller", "race_sample": "controller",
+                   "posteval": "controller", "pool_roles": "controller", "noise_sweep": "noise",
+                   "noise_breakdown": "noise", "phases": "phases"}
+
+
+def evolution_length(evo, generations: int) -> float:
+    """Mean trial length over ``generations`` generations, from a measured evolution's ``trial_steps``.
+
+    Per generation: the mean over the runs that recorded every generation
+    of their trial-steps over their trials (the dataset's own population and
+    trial count).  Generations beyond the
+    measured ones are taken at the mean of the last tenth measured (the runs'
+    plateau): an extrapolation, stated in the output.
+    """
+    from . import io
+
+    ev = io.dataset_config(evo)["evolution"]
+    trials = int(ev["population"]) * _pairs(int(ev["theta_n"])) * int(ev["trials_per_duplet"])
+    steps = evo["trial_steps"].values
+    complete = (steps >= 0).all(axis=1)  # -1: not recorded (a run resumed from an older checkpoint)
+    if not complete.any():
+        raise ValueError("no run of the evolution dataset records its trial-steps in every generation")
+    per_generation = steps[complete].mean(axis=0) / trials
+    measured = len(per_generation)
+    if generations <= measured:
+        return float(per_generation[:generations].mean())
+    plateau = float(per_generation[-max(1, measured // 10):].mean())
+    return float((per_generation.sum() + (generations - measured) * plateau) / generations)
+
+
+def measured_lengths(data_dir, config: dict) -> dict:
+    """Mean trial length (steps) per source of MEASURED_LENGTH from a finished build's ``data_dir``; missing: absent."""
+    from . import contracts
+
+    data_dir = Path(data_dir)
+    lengths = {}
+    loaders = {"evolution": ("evolution.nc", contracts.load_evolution), "controller": ("posteval.nc", contracts.load_posteval),
+               "noise": ("noise_sweep.nc", contracts.load_noise_sweep), "phases": ("phases.nc", contracts.load_phases)}
+    for source, (name, load) in loaders.items():
+        if not (data_dir / name).exists():
+            continue
+        with load(data_dir / name) as ds:
+            if source == "evolution":
+                lengths[source] = evolution_length(ds, int(config["evolution"]["generations"]))
+            else:
+                lengths[source] = float(ds["end_step"].mean())
+    return lengths
+
+
+def trial_length(rule: str, config: dict, unit: dict) -> float:
+    """Mean steps per trial of ``rule``'s jobs: the time cap, a measured length, or the engine sample's."""
+    base = base_rule(rule)
+    if base in TIME_CAP_RULES:  # every trial runs to the robot-test protocol's time cap (frozen once it ends)
+        return float(config["robot_tests"]["time_cap"])
+    measured = unit.get("measured_lengths", {})
+    return measured.get(MEASURED_LENGTH.get(base), unit["mean_trial_steps"])
 
 
 def job_kind(rule: str) -> str:
@@ -264,9 +345,7 @@ def project(config: dict, jobs: dict, unit: dict, cores: int, pooled_runs: int, 
         per_job = unit[f"{kind}_s"]
         if kind == "engine_job":
             trials = job_trials(rule, config, pooled_runs, racing_fraction)
-            # The robot-test protocol runs every trial to its time cap (frozen once it ends).
-            steps = config["robot_tests"]["time_cap"] if base_rule(rule) in TIME_CAP_RULES else unit["mean_trial_steps"]
-            per_job += trials * steps * unit["s_per_trial_step"]
+            per_job += trials * trial_length(rule, config, unit) * unit["s_per_trial_step"]
             if base_rule(rule) == "scalability":  # one more compiled program per N (and one for the examples' frames)
                 per_job += len(config["scalability"]["n_robots"]) * unit.get("compile_s", 0.0)
         rows[rule] = {"jobs": n, "kind": kind, "seconds_per_job": per_job, "job_seconds": n * per_job,
@@ -284,30 +363,42 @@ def cpu_unit(unit: dict) -> dict:
             **{f"{k}_s": unit[f"{k}_cpu_s"] for k in ("engine_job", "data_job", "figure_job", "notebook")}}
 
 
+def _shown(path, root) -> str:
+    """``path`` relative to the project's ``root`` where it lies inside it (what a reader of the book can find)."""
+    try:
+        return str(Path(path).resolve().relative_to(Path(root).resolve()))
+    except ValueError:
+        return str(path)
+
+
 def _hours(s: float) -> str:
     return f"{s / 3600:.2f} h" if s >= 3600 else f"{s / 60:.1f} min"
 
 
 def estimate(scale: str, cores: int = 2, pooled_runs: int | None = None, racing_from=None, root=".",
-             overrides: dict | None = None) -> dict:
+             overrides: dict | None = None, measured_from=None) -> dict:
     from . import config as cfg
     from .machine import cpu_model
 
     config = cfg.workflow_config(root, {**(overrides or {}), "scale": scale})
     if pooled_runs is None:
-        # the paper pooled the 4 of its 20 runs that reached F = 100
-        pooled_runs = min(int(config["evolution"]["runs"]), paper.value(paper.EVOLUTION, "runs_reaching_F100"))
+        pooled_runs = default_pooled_runs(config)
     fraction, source = 1.0, "no raced selection dataset given: racing costed as exhaustive (an upper bound)"
     if racing_from is not None:
         f = racing_fraction_from(racing_from)
         if f is not None:
-            fraction, source = f, f"racing ran {f:.1%} of the exhaustive member-trials in {racing_from}"
+            fraction, source = f, f"racing ran {f:.1%} of the exhaustive member-trials in {_shown(racing_from, root)}"
     notebook_s, notebook_cpu_s = measure_notebook(root)
     unit = {**measure_engine(), **measure_jobs(), "notebook_s": notebook_s, "notebook_cpu_s": notebook_cpu_s}
+    unit["measured_lengths"] = {} if measured_from is None else measured_lengths(measured_from, config)
+    lengths_source = (f"trial lengths measured in {_shown(measured_from, root)}: "
+                      + ", ".join(f"{k} {v:.0f} steps" for k, v in unit["measured_lengths"].items())
+                      if unit["measured_lengths"] else
+                      "trial lengths of random genotypes throughout (longer than evolved controllers': errs long)")
     jobs = snakemake_jobs(scale, root)
     result = {
         "scale": scale, "cores": cores, "pooled_runs": pooled_runs, "racing_fraction": fraction,
-        "racing_source": source, "unit": unit, "cpu": cpu_model(),
+        "racing_source": source, "lengths_source": lengths_source, "unit": unit, "cpu": cpu_model(),
         "selection_method": config["selection"].get("method", "exhaustive"),
         **project(config, jobs, unit, cores, pooled_runs, fraction),
     }
@@ -332,6 +423,7 @@ def format_estimate(r: dict) -> str:
         f"{u['figure_job_cpu_s']:.1f} s, data {u['data_job_s']:.1f} / {u['data_job_cpu_s']:.1f} s, "
         f"book chapter {u['notebook_s']:.1f} / {u['notebook_cpu_s']:.1f} s",
         f"selection pool from {r['pooled_runs']} run(s); {r['racing_source']}",
+        r["lengths_source"],
         "",
         f"{'rule':<24}{'jobs':>6}{'s per job':>14}{'wall':>12}",
     ]
@@ -356,6 +448,9 @@ def estimate_arguments(p):
                    help="runs that reach the selection pool (default: min(runs, 4), the paper's 4 of 20)")
     p.add_argument("--racing-from", default=None,
                    help="a raced selection.nc whose fraction of member-trials run stands for racing's saving")
+    p.add_argument("--measured-from", default=None, metavar="DIR",
+                   help="a finished build's data folder (data/quick): its evolution's recorded trial-steps, "
+                        "post-evaluation, noise sweep and phase trials give the trials' mean lengths")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     return run_estimate
 
@@ -366,6 +461,8 @@ def run_estimate(args) -> int:
         raise UsageError(f"--pooled-runs must be >= 0, got {args.pooled_runs}")
     if args.racing_from is not None and not Path(args.racing_from).exists():
         raise UsageError(f"--racing-from: no such file: {args.racing_from}")
-    r = estimate(args.scale, args.cores, args.pooled_runs, args.racing_from)
+    if args.measured_from is not None and not Path(args.measured_from).is_dir():
+        raise UsageError(f"--measured-from: no such folder: {args.measured_from}")
+    r = estimate(args.scale, args.cores, args.pooled_runs, args.racing_from, measured_from=args.measured_from)
     print(json.dumps(r) if args.json else format_estimate(r))
     return 0

@@ -513,9 +513,14 @@ def mean_fitness(genotypes, trials: Trials, noise_scale: float = 1.0, world_over
     return _mean_F(run_trials(genotypes, trials, noise_scale, world_overrides))
 
 
-def mean_fitness_sets(sets, noise_scale: float = 1.0, world_overrides=None) -> list[np.ndarray]:
-    """:func:`mean_fitness` of several (genotypes, trials) sets, evaluated in one batch; bitwise each set's alone."""
-    return [_mean_F(raw) for raw in run_trial_sets(sets, noise_scale, world_overrides)]
+def mean_fitness_sets(sets, noise_scale: float = 1.0, world_overrides=None) -> list[tuple[np.ndarray, int]]:
+    """:func:`mean_fitness` of several (genotypes, trials) sets, evaluated in one batch; bitwise each set's alone.
+
+    One (mean F per genotype, trial-steps simulated) pair per set: the
+    trial-steps sum every trial's length, what the work of the set was.
+    """
+    return [(_mean_F(raw), int(raw["end_step"].astype(np.int64).sum()))
+            for raw in run_trial_sets(sets, noise_scale, world_overrides)]
 
 
 # ---------------------------------------------------------------- recording

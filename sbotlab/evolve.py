@@ -75,39 +75,44 @@ class History:
     """Per-generation records, grown as the run goes."""
 
     def __init__(self, n_genes=GENOTYPE_LENGTH):
-        self.best, self.mean, self.min, self.genotypes = [], [], [], []
+        self.best, self.mean, self.min, self.genotypes, self.trial_steps = [], [], [], [], []
         self.n_genes = n_genes
 
-    def add(self, population, fitness):
+    def add(self, population, fitness, trial_steps: int):
         i = int(ga.rank(fitness)[0])
         self.best.append(float(fitness[i]))
         self.mean.append(float(np.mean(fitness)))
         self.min.append(float(np.min(fitness)))
         self.genotypes.append(np.asarray(population[i], np.float32))
+        self.trial_steps.append(int(trial_steps))
 
     def __len__(self):
         return len(self.best)
 
     def arrays(self):
         g = np.stack(self.genotypes) if self.genotypes else np.zeros((0, self.n_genes), np.float32)
-        return np.array(self.best), np.array(self.mean), np.array(self.min), g
+        return np.array(self.best), np.array(self.mean), np.array(self.min), g, np.array(self.trial_steps, np.int64)
 
     @classmethod
-    def from_arrays(cls, best, mean, mn, genotypes):
+    def from_arrays(cls, best, mean, mn, genotypes, trial_steps=None):
+        """A history as saved; ``trial_steps`` None (a checkpoint older than that record): -1 for each generation."""
         h = cls(genotypes.shape[1])
         h.best, h.mean, h.min = list(map(float, best)), list(map(float, mean)), list(map(float, mn))
         h.genotypes = list(np.asarray(genotypes, np.float32))
+        h.trial_steps = [-1] * len(h.best) if trial_steps is None else list(map(int, trial_steps))
         return h
 
 
 def _history_vars(history: History) -> dict:
-    best, mean, mn, genotypes = history.arrays()
+    best, mean, mn, genotypes, trial_steps = history.arrays()
     dims = ("generation",)
     return {
         "best_fitness": (dims, best, {"units": "1", "long_name": "best mean fitness F of the generation"}),
         "mean_fitness": (dims, mean, {"units": "1", "long_name": "population mean fitness"}),
         "min_fitness": (dims, mn, {"units": "1", "long_name": "worst fitness of the generation"}),
         "best_genotype": (("generation", "gene"), genotypes, {"units": "1", "long_name": "best genotype of the generation"}),
+        "trial_steps": (dims, trial_steps, {"units": "1", "long_name": "trial-steps the generation simulated: "
+                                            "every trial's steps until it ended (-1: not recorded)"}),
     }
 
 
@@ -178,7 +183,8 @@ def load_checkpoint(cfg: RunConfig, path: Path):
                 f"checkpoint {path} holds a {name} of shape {ds[name].shape}, expected {expected} "
                 f"(population {population} x {GENOTYPE_LENGTH} genes)"
             )
-    lengths = {name: ds[name].shape[0] for name in ("best_fitness", "mean_fitness", "min_fitness", "best_genotype")}
+    lengths = {name: ds[name].shape[0] for name in ("best_fitness", "mean_fitness", "min_fitness", "best_genotype", "trial_steps")
+               if name in ds}
     if set(lengths.values()) != {generation}:
         raise CheckpointError(
             f"checkpoint {path} is inconsistent: next generation {generation}, history lengths "
@@ -199,7 +205,8 @@ def load_checkpoint(cfg: RunConfig, path: Path):
     elif generation > 0:
         raise CheckpointError(f"checkpoint {path} lacks final_population/final_fitness (the last evaluated generation)")
     state = ga.GAState(population=ds["population"].values.astype(np.float32), generation=generation, seed=cfg.seed)
-    history = History.from_arrays(ds.best_fitness.values, ds.mean_fitness.values, ds.min_fitness.values, ds.best_genotype.values)
+    history = History.from_arrays(ds.best_fitness.values, ds.mean_fitness.values, ds.min_fitness.values, ds.best_genotype.values,
+                                  ds.trial_steps.values if "trial_steps" in ds else None)
     return state, history, evaluated, fitness
 
 
@@ -327,15 +334,15 @@ def evolve_runs(cfgs, outs, checkpoints=None, log=None, workflow_config=None, pr
             break
         t0 = time.perf_counter()
         populations = [ga.ask(params, r.state) for r in active]
-        fitness = mean_fitness_sets([(pop, generation_trials(r.cfg, r.state.generation)) for r, pop in zip(active, populations)],
+        results = mean_fitness_sets([(pop, generation_trials(r.cfg, r.state.generation)) for r, pop in zip(active, populations)],
                                     cfgs[0].evolution.noise_scale)
         done_here += 1
         step = time.perf_counter() - t0
         per_gen = (time.perf_counter() - started) / done_here
         eta = per_gen * (generations - min(r.state.generation for r in active) - 1)
-        for run, pop, fit in zip(active, populations, fitness):
+        for run, pop, (fit, trial_steps) in zip(active, populations, results):
             run.evaluated, run.fitness = pop, fit
-            run.history.add(pop, fit)
+            run.history.add(pop, fit, trial_steps)
             gen = run.state.generation
             run.state = ga.tell(params, run.state, fit)
             log(
@@ -381,7 +388,7 @@ def combine(run_paths, out, workflow_config=None) -> Path:
     lengths = {r.sizes["generation"] for r in runs}
     if len(lengths) != 1:
         raise io.DatasetError(f"runs differ in length: {sorted(lengths)} generations")
-    keep = ["best_fitness", "mean_fitness", "min_fitness", "best_genotype"]
+    keep = ["best_fitness", "mean_fitness", "min_fitness", "best_genotype", "trial_steps"]
     ds = xr.concat([r[keep] for r in runs], dim=xr.DataArray(seeds, dims="run", name="run"))
     best = ds.best_fitness
     reached = best >= F_MAX - F_MAX_TOL

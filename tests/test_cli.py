@@ -28,7 +28,7 @@ def test_a_misspelt_entry_is_an_import_error():
 def test_the_commands_are_the_documented_ones():
     # Removing or renaming a command is a visible change: the workflow's rules call these names.
     assert list(cli.COMMANDS) == [
-        "demo", "evolve", "evolution-combine", "select-chunk", "select-merge", "posteval",
+        "demo", "evolve", "evolution-combine", "select-chunk", "select-merge", "race-sample", "posteval",
         "snapshots", "noise-sweep", "noise-breakdown", "traces", "phases",
         "robot-tests", "scalability", "pool-roles", "variants-summary", "figure",
         "book-execute", "book-build", "digest", "estimate",

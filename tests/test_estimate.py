@@ -26,6 +26,11 @@ def test_work_model_counts_the_trials_each_job_runs():
     exhaustive = cfg.merge(paper, {"selection": {"method": "exhaustive"}})
     assert estimate.job_trials("select_chunk", exhaustive, 4, 0.25) == 20_000 / 20 * 36_000
     assert estimate.job_trials("posteval", paper, 4, 1.0) == 36_000
+    # The race sample: one paper-sized chunk (1,000 members) at the paper's settings, or this scale's whole pool.
+    assert estimate.job_trials("race_sample", paper, 4, 0.1) == pytest.approx(1000 * 36_000 * 0.1)
+    test = _config("test")
+    pool = 1 * (test["evolution"]["generations"] - test["selection"]["first_generation"])
+    assert pool < 1000 and estimate.job_trials("race_sample", test, 1, 0.5) == pytest.approx(pool * 36_000 * 0.5)
     assert estimate.job_trials("figure", paper, 4, 1.0) == 0
     # N robots cost (N / 2)^2 two-robot trials each: N = 2, 3, 4, 6
     assert estimate.job_trials("scalability", paper, 4, 1.0) == 1000 * (1 + 2.25 + 4 + 9)
@@ -104,3 +109,85 @@ def test_chunk_runtime_estimate_grows_with_the_pool():
     assert big > estimate.chunk_runtime_minutes(cfg) >= 10
     # 20 runs x 50 pooled generations over 20 chunks: 50 members x 36 000 trials x 3e-4 s, doubled, plus 5 min
     assert estimate.chunk_runtime_minutes(cfg) == 18 + 5
+
+
+def _evolution_with_steps(per_trial, population=10, theta_n=2, trials_per_duplet=2):
+    """An evolution dataset whose runs recorded ``per_trial`` (runs x generations) mean steps per trial."""
+    import json
+
+    import numpy as np
+
+    from sbotlab import contracts
+
+    per_trial = np.asarray(per_trial, float)
+    trials = population * theta_n * (theta_n + 1) // 2 * trials_per_duplet
+    R, G = per_trial.shape
+    config = {"evolution": {"population": population, "theta_n": theta_n, "trials_per_duplet": trials_per_duplet}}
+    return contracts.EVOLUTION.build(sizes={"run": R, "generation": G, "gene": 263},
+                                     attrs={"config": json.dumps(config)},
+                                     trial_steps=np.where(per_trial < 0, -1, per_trial * trials).astype(np.int64))
+
+
+def test_evolution_length_follows_the_recorded_profile_and_extrapolates_its_plateau():
+    import numpy as np
+
+    profile = np.linspace(200, 110, 10)
+    evo = _evolution_with_steps([profile, profile + 20])
+    assert estimate.evolution_length(evo, 10) == pytest.approx(profile.mean() + 10)
+    assert estimate.evolution_length(evo, 4) == pytest.approx(profile[:4].mean() + 10)
+    # Beyond the measured generations: the last tenth's mean (here the last generation, 110 + 10).
+    assert estimate.evolution_length(evo, 30) == pytest.approx(((profile + 10).sum() + 20 * 120) / 30)
+    # A run that did not record every generation is left out; none recorded: an error.
+    gap = profile.copy()
+    gap[3] = -1
+    assert estimate.evolution_length(_evolution_with_steps([profile, gap]), 10) == pytest.approx(profile.mean())
+    with pytest.raises(ValueError, match="records its trial-steps"):
+        estimate.evolution_length(_evolution_with_steps([gap]), 10)
+
+
+def test_measured_lengths_replace_the_random_genotypes_length_where_a_build_measured_them(tmp_path):
+    import numpy as np
+
+    from sbotlab import contracts, io
+
+    quick = _config("quick")
+    evo = _evolution_with_steps([np.full(5, 150.0)])
+    io.write_dataset(evo, tmp_path / "evolution.nc", config=io.dataset_config(evo), contract=contracts.EVOLUTION)
+    io.write_dataset(contracts.POSTEVAL.build(sizes={"duplet": 2, "trial": 3}, other_sizes=1,
+                                              end_step=np.full((2, 3), 90, np.int32)),
+                     tmp_path / "posteval.nc", config={}, contract=contracts.POSTEVAL)
+    measured = estimate.measured_lengths(tmp_path, quick)
+    assert measured == {"evolution": pytest.approx(150.0), "controller": pytest.approx(90.0)}
+    unit = {"s_per_trial_step": 1e-7, "mean_trial_steps": 200.0, "engine_job_s": 5.0, "data_job_s": 3.0,
+            "figure_job_s": 4.0, "notebook_s": 5.0, "measured_lengths": measured}
+    jobs = {"evolve": 1, "select_chunk": 1, "posteval": 1, "traces": 1, "robot_tests": 1}
+    rules = estimate.project(quick, jobs, unit, 2, 1, 1.0)["rules"]
+    work = {rule: rules[rule]["seconds_per_job"] - 5.0 for rule in jobs}
+    assert work["evolve"] == pytest.approx(estimate.job_trials("evolve", quick, 1, 1.0) * 150 * 1e-7)
+    assert work["select_chunk"] == pytest.approx(estimate.job_trials("select_chunk", quick, 1, 1.0) * 90 * 1e-7)
+    assert work["posteval"] == pytest.approx(estimate.job_trials("posteval", quick, 1, 1.0) * 90 * 1e-7)
+    # Not measured (traces): the engine sample's length; robot tests: the time cap.
+    assert work["traces"] == pytest.approx(estimate.job_trials("traces", quick, 1, 1.0) * 200 * 1e-7)
+    assert estimate.trial_length("robot_tests", quick, unit) == quick["robot_tests"]["time_cap"]
+    assert estimate.trial_length("variant_evolve", quick, unit) == pytest.approx(150.0)
+
+
+def test_race_sample_races_one_chunk_of_the_target_scale_s_size_at_its_settings():
+    from test_selection import make_evolution
+
+    from sbotlab.analyses import selection
+
+    evo = make_evolution(runs=(1, 2, 3), generations=6)  # fallback pool: run 2, generations 0-5
+    target = cfg.merge(_config("test"), {
+        "evolution": {"runs": 2, "generations": 6},
+        "selection": {"first_generation": 0, "stride": 1, "theta_n": 2, "trials_per_duplet": 4, "chunks": 4,
+                      "seed": 17, "race_first": 1, "race_z": 0.0, "method": "exhaustive"}})
+    # The target's pool: 2 runs x 6 generations over 4 chunks = 3 members per chunk.
+    ds = selection.race_sample(evo, 0, target, pooled_runs=2)
+    assert ds.attrs["sample_members_per_chunk"] == 3 and ds.attrs["chunks"] == 2
+    assert ds.sizes["member"] == 3 and ds["member"].values.tolist() == [0, 1, 2]
+    assert ds.attrs["method"] == "racing" and ds.attrs["n_trials"] == 3 * 4 and ds.attrs["seed"] == 17
+    assert ds.attrs["race_round_trials"].tolist() == [3, 6, 12] and ds.attrs["sample_of"] == "test"
+    # z = 0: every member below the first slice's best mean is dropped, so racing saved work.
+    assert 0 < (ds["dropped_round"] == -1).sum() < 3
+    assert estimate.racing_fraction_from_dataset(ds) < 1.0

@@ -72,6 +72,32 @@ def test_best_genotype_fitness_reproduces(reference_run):
     assert f[0] == ds.best_fitness.values[g]
 
 
+def test_trial_steps_are_the_generations_simulated_steps(reference_run):
+    """Each generation records the summed lengths of the trials it ran: its population re-run gives them again."""
+    from sbotlab.evaluate import run_trials
+
+    ds = io.open_dataset(reference_run)
+    cfg = run_config(3, generations=8, **SMALL)
+    last = ds.sizes["generation"] - 1
+    raw = run_trials(ds.final_population.values, evolve.generation_trials(cfg, last))
+    assert ds.trial_steps.dtype == np.int64
+    assert int(ds.trial_steps.values[last]) == int(raw["end_step"].sum())
+    rows = SMALL["population"] * len(evolve.generation_trials(cfg, 0))
+    assert np.all(ds.trial_steps.values >= rows) and np.all(ds.trial_steps.values <= rows * 250)
+    assert len(set(ds.trial_steps.values.tolist())) > 1  # lengths follow the trials, not a constant
+
+
+def test_checkpoint_without_trial_steps_resumes_with_unknowns(reference_run, tmp_path):
+    """A checkpoint written before the record existed still resumes; its generations' trial-steps read -1."""
+    ckpt = tmp_path / "old.nc"
+    saved = io.open_dataset(reference_run.parent / (reference_run.name + ".checkpoint.nc")).load()
+    io.write_dataset(saved.drop_vars("trial_steps"), ckpt, config={}, seed=3)
+    cfg = run_config(3, generations=10, **SMALL)
+    out = evolve.evolve(cfg, tmp_path / "run.nc", checkpoint=ckpt, log=lambda s: None)
+    steps = io.open_dataset(out).trial_steps.values
+    assert steps.tolist()[:8] == [-1] * 8 and np.all(steps[8:] > 0)
+
+
 def test_same_seed_same_dataset(reference_run, tmp_path):
     out = tmp_path / "again.nc"
     evolve.evolve(run_config(3, generations=8, **SMALL), out, log=lambda s: None)

@@ -108,3 +108,21 @@ def test_merge_picks_the_best_member_that_ran_every_trial():
     assert int(sel["chosen_member"]) == 1 and sel.attrs["members_dropped"] == 1
     assert sel.attrs["method"] == "racing" and sel.attrs["member_trials_evaluated"] == 7
     assert sel["dropped_round"].values.tolist() == [0, -1, -1]
+
+
+def test_a_dropped_member_s_numbers_are_those_of_the_trials_it_ran(monkeypatch):
+    rng = np.random.default_rng(3)
+    means = rng.uniform(10, 60, 12)
+    race, _ = _race_case(monkeypatch, means, 20.0, 3, first=2, repeats=16)
+    trials = evaluate.make_trials(3, np.radians([[0.0, 0.0], [0.0, 90.0], [90.0, 0.0]]), 16)
+    ends = selection.race_rounds(16, 2)
+    dropped = np.flatnonzero(race["dropped_round"] >= 0)
+    assert len(dropped) >= 3
+    for j in dropped:
+        ran = np.flatnonzero(np.asarray(trials.repeat) < ends[race["dropped_round"][j]])
+        assert race["trials_evaluated"][j] == len(ran)
+        g = np.zeros((1, ctrnn.GENOTYPE_LENGTH))
+        g[0, 0] = j
+        alone = selection.evaluate_members(g, trials.subset(ran), 3, warmup=False)
+        for name in ("mean_fitness", "success_rate", "mean_collisions", "duplet_mean_fitness", "duplet_success_rate"):
+            np.testing.assert_array_equal(race[name][j], alone[name][0], err_msg=f"{name}, member {j}")

@@ -238,67 +238,80 @@ def race_members(genotypes, trials, n_duplets: int, noise_scale: float = 1.0,
     repeat = np.asarray(trials.repeat)
     counts = np.bincount(duplet, minlength=n_duplets)
     ends = race_rounds(int(repeat.max()) + 1, first)
-    F = np.full((G, N), np.nan)
-    ok = np.zeros((G, N), bool)
-    nc = np.zeros((G, N), np.int32)
-    seen = np.zeros(N, bool)
-    alive = np.ones(G, bool)
-    dropped_round = np.full(G, -1, np.int64)
-    trials_evaluated = np.zeros(G, np.int64)
+    out = {
+        **_empty_summaries(G, n_duplets),
+        "trials_evaluated": np.zeros(G, np.int64),
+        "dropped_round": np.full(G, -1, np.int64),
+        "round_trials": [],
+    }
+    # Results are kept for the members still racing only, one block of columns per round
+    # (memory follows the survivors, not members x trials); ``order`` puts the columns run
+    # so far into trial order, in which every sum and mean below is taken.
+    alive = np.arange(G)
+    blocks, ran_cols = [], np.zeros(0, np.int64)
     overrides = {"max_collisions": int(max_collisions)}
-    lo, round_trials = 0, []
+    lo = 0
     for rnd, hi in enumerate(ends):
         cols = np.flatnonzero((repeat >= lo) & (repeat < hi))
         part = trials.subset(cols)
-        members = np.flatnonzero(alive)
+        block = {"F": np.empty((len(alive), len(cols))), "ok": np.empty((len(alive), len(cols)), bool),
+                 "nc": np.empty((len(alive), len(cols)), np.int32)}
         per_call = max(1, int(rows_per_call) // max(len(cols), 1))
-        for start in range(0, len(members), per_call):
-            rows = members[start:start + per_call]
-            res = evaluate.evaluate(g[rows], part, noise_scale=noise_scale, world_overrides=overrides)
-            F[np.ix_(rows, cols)] = res["F"].values
-            ok[np.ix_(rows, cols)] = res["gripped"].values
-            nc[np.ix_(rows, cols)] = res["n_collisions"].values
-        seen[cols] = True
-        trials_evaluated[members] += len(cols)
-        round_trials.append(int(seen.sum()))
+        for start in range(0, len(alive), per_call):
+            res = evaluate.evaluate(g[alive[start:start + per_call]], part, noise_scale=noise_scale, world_overrides=overrides)
+            stop = start + res.sizes["genotype"]
+            block["F"][start:stop] = res["F"].values
+            block["ok"][start:stop] = res["gripped"].values
+            block["nc"][start:stop] = res["n_collisions"].values
+        blocks.append(block)
+        ran_cols = np.concatenate([ran_cols, cols])
+        order = np.argsort(ran_cols, kind="stable")
+        out["trials_evaluated"][alive] += len(cols)
+        out["round_trials"].append(len(ran_cols))
         lo = hi
-        if hi < ends[-1]:
-            Fs = F[:, seen]
-            drop = race_drops(np.where(alive, np.nansum(Fs, axis=1), 0.0),
-                              np.where(alive, np.nansum(Fs * Fs, axis=1), 0.0), int(seen.sum()), alive, z)
-            dropped_round[drop] = rnd
-            alive &= ~drop
-    out = {
-        **_empty_summaries(G, n_duplets),
-        "trials_evaluated": trials_evaluated,
-        "dropped_round": dropped_round,
-        "round_trials": round_trials,
-    }
-    # Survivors: NumPy's row means depend on the block's shape in the last bit, so they are taken
+        if hi == ends[-1]:
+            break
+        F = np.concatenate([b["F"] for b in blocks], axis=1)[:, order]
+        drop = race_drops(F.sum(axis=1), (F * F).sum(axis=1), len(ran_cols), np.ones(len(alive), bool), z)
+        if drop.any():
+            # A dropped member's summaries are over the trials it ran, taken now: its results are complete.
+            _summarise_dropped(out, alive[drop], F[drop], np.concatenate([b["ok"][drop] for b in blocks], axis=1)[:, order],
+                               np.concatenate([b["nc"][drop] for b in blocks], axis=1)[:, order],
+                               duplet[np.sort(ran_cols)], n_duplets)
+            out["dropped_round"][alive[drop]] = rnd
+            blocks = [{k: v[~drop] for k, v in b.items()} for b in blocks]
+            alive = alive[~drop]
+    # Survivors ran every trial: their results in trial order.
+    order = np.argsort(ran_cols, kind="stable")
+    full = {k: np.concatenate([b[k] for b in blocks], axis=1)[:, order] for k in ("F", "ok", "nc")}
+    # NumPy's row means depend on the block's shape in the last bit, so they are taken
     # over blocks shaped as evaluate_members' batches, which makes them bitwise its numbers.
-    surv = np.flatnonzero(alive)
     per_call = max(1, int(rows_per_call) // max(N, 1))
     for start in range(0, G, per_call):
         stop = min(G, start + per_call)
-        rows = surv[(surv >= start) & (surv < stop)]
+        inside = (alive >= start) & (alive < stop)
+        rows = alive[inside]
         if len(rows) == 0:
             continue
-        for name, values in (("mean_fitness", F), ("success_rate", ok), ("mean_collisions", nc)):
-            block = np.zeros((stop - start, N), values.dtype)
-            block[rows - start] = values[rows]
-            out[name][rows] = block.mean(axis=1)[rows - start]
-    for j in surv:
-        out["duplet_mean_fitness"][j] = np.bincount(duplet, weights=F[j], minlength=n_duplets) / counts
-        out["duplet_success_rate"][j] = np.bincount(duplet, weights=ok[j], minlength=n_duplets) / counts
-    for j in np.flatnonzero(~alive):
-        ran = ~np.isnan(F[j])
-        out["mean_fitness"][j] = F[j, ran].mean()
-        out["success_rate"][j] = ok[j, ran].mean()
-        out["mean_collisions"][j] = nc[j, ran].mean()
-        c = np.bincount(duplet[ran], minlength=n_duplets)
-        out["duplet_mean_fitness"][j] = np.bincount(duplet[ran], weights=F[j, ran], minlength=n_duplets) / c
-        out["duplet_success_rate"][j] = np.bincount(duplet[ran], weights=ok[j, ran], minlength=n_duplets) / c
+        for name, key in (("mean_fitness", "F"), ("success_rate", "ok"), ("mean_collisions", "nc")):
+            values = np.zeros((stop - start, N), full[key].dtype)
+            values[rows - start] = full[key][inside]
+            out[name][rows] = values.mean(axis=1)[rows - start]
+    for i, j in enumerate(alive):
+        out["duplet_mean_fitness"][j] = np.bincount(duplet, weights=full["F"][i], minlength=n_duplets) / counts
+        out["duplet_success_rate"][j] = np.bincount(duplet, weights=full["ok"][i], minlength=n_duplets) / counts
     return out
+
+
+def _summarise_dropped(out: dict, members, F, ok, nc, duplet, n_duplets: int):
+    """Fill ``out``'s summaries of dropped ``members`` from their results (rows) on the trials they ran (``duplet``)."""
+    c = np.bincount(duplet, minlength=n_duplets)
+    for i, j in enumerate(members):
+        out["mean_fitness"][j] = F[i].mean()
+        out["success_rate"][j] = ok[i].mean()
+        out["mean_collisions"][j] = nc[i].mean()
+        out["duplet_mean_fitness"][j] = np.bincount(duplet, weights=F[i], minlength=n_duplets) / c
+        out["duplet_success_rate"][j] = np.bincount(duplet, weights=ok[i], minlength=n_duplets) / c
 
 
 def steady_seconds_per_member(batch_seconds, batch_sizes) -> float:
@@ -497,8 +510,9 @@ def merge_chunks(evo: xr.Dataset, chunk_list, names=None) -> xr.Dataset:
         "paper_scale_estimate_core_hours": paper_selection_core_hours(spt),
         "paper_scale_estimate_note": (
             f"{paper.POOL_SIZE} pool members x {paper_trials} trials at the measured seconds per trial, on one core "
-            "of the machine named in 'machine'; a batch of trials runs until its longest trial ends, so the "
-            "cost per trial depends little on the controller once some trials last the full 250 steps"
+            "of the machine named in 'machine', exhaustive (racing runs fewer); a trial ends at a grip, so the "
+            "cost per trial follows this pool's trial lengths, and the paper's pool may cost otherwise "
+            "(sbotlab estimate projects it from measured lengths)"
         ),
         "machine": str(a.get("machine", "")),
     }
@@ -519,6 +533,58 @@ def chunk_arguments(p):
 
     stages.add_options(p, stages.SelectionConfig)
     return run_chunk
+
+
+def race_sample_arguments(p):
+    p.add_argument("--evolution", required=True, help="evolution.nc (combined runs) whose pool the sample races")
+    p.add_argument("--out", required=True, help="the sample's dataset (a selection chunk) to write")
+    p.add_argument("--workflow-config", default=None, help="this build's resolved workflow config: its pool's first generation")
+    p.add_argument("--scale", default="quick", choices=("test", "quick", "paper"),
+                   help="without --workflow-config: the scale file giving the pool's first generation")
+    p.add_argument("--of", default="paper", choices=("test", "quick", "paper"),
+                   help="the scale whose selection settings are raced (default: paper)")
+    return run_race_sample
+
+
+def race_sample(evo: xr.Dataset, first_generation: int, target: dict, pooled_runs: int) -> xr.Dataset:
+    """Racing at another scale's selection settings on this pool: chunk 0, of that scale's members per chunk.
+
+    ``target`` is that scale's resolved config.  The pool is this
+    evolution's best genotypes from ``first_generation`` on, at the target's
+    stride, split into as many chunks as make chunks of the target's size
+    (its pool of ``pooled_runs`` runs over its chunks); the trial set,
+    seed and racing settings are the target's.  What racing runs of the
+    exhaustive member-trials here stands for what it would run there.
+    """
+    from ..estimate import pool_size
+    from ..stages import SelectionConfig
+
+    sel = SelectionConfig.from_config(target)
+    per_chunk = max(1, -(-pool_size(target, pooled_runs) // sel.chunks))
+    members = pool_members(evo, first_generation, sel.stride).sizes["member"]
+    chunks = max(1, -(-members // per_chunk))
+    ds = chunk_dataset(evo, 0, chunks, first_generation, sel.stride, sel.theta_n, sel.trials_per_duplet, sel.seed,
+                       method="racing", race_first=sel.race_first, race_z=sel.race_z)
+    return ds.assign_attrs(sample_of=str(target["scale"]), sample_members_per_chunk=int(per_chunk))
+
+
+def run_race_sample(args) -> int:
+    from .. import stages
+    from ..config import workflow_config
+    from ..estimate import default_pooled_runs
+
+    (this,), config = stages.from_args(args, stages.SelectionConfig)
+    target = workflow_config(overrides={"scale": args.of})
+    out = writable_output(args.out)
+    evo = check_evolution(contracts.load_evolution(args.evolution, load=False), args.evolution)
+    ds = race_sample(evo, this.first_generation, target, default_pooled_runs(target))
+    write_dataset(ds, out, config=config, seed=int(ds.attrs["seed"]), contract=contracts.RACE_SAMPLE)
+    n, trials = ds.sizes["member"], int(ds.attrs["n_trials"])
+    print(f"race sample at the {args.of} scale's selection settings: {n} of {ds.attrs['pool_size']} pool members "
+          f"(the {args.of} scale's chunk: {ds.attrs['sample_members_per_chunk']}) x {trials} trials; "
+          f"{int((ds['dropped_round'] < 0).sum())} survived; member-trials run "
+          f"{int(ds['trials_evaluated'].sum()) / max(n * trials, 1):.1%} of exhaustive, in {ds.attrs['eval_seconds']:.1f} s")
+    return 0
 
 
 def merge_arguments(m):

@@ -5,7 +5,8 @@
 # method: racing drops clearly worse members after slices of the trial set.
 # The pool is split into `chunks` parallel jobs, merged by select_merge.
 SEL = config["selection"]
-from sbotlab.estimate import chunk_runtime_minutes
+from sbotlab.config import workflow_config
+from sbotlab.estimate import chunk_runtime_minutes, default_pooled_runs
 
 SELECTION_CHUNKS = [f"{DATA}/selection/chunk{k}.nc" for k in range(SEL["chunks"])]
 
@@ -59,3 +60,35 @@ rule select_merge:
 
 
 ALL_TARGETS.append(f"{DATA}/selection.nc")
+
+
+# The estimate's sample of racing (sbotlab estimate, book/performance.md): one
+# chunk of this pool raced at the paper scale's selection settings, a chunk
+# of the paper's size, so that the projected selection time rests on racing
+# as the paper scale runs it.
+_PAPER = workflow_config(overrides={"scale": "paper"})
+
+
+rule race_sample:
+    input:
+        evolution=f"{DATA}/evolution.nc",
+    output:
+        f"{DATA}/race_sample.nc",
+    log:
+        f"{LOGS}/selection/race_sample.log",
+    benchmark:
+        f"{BENCH}/selection/race_sample.tsv"
+    params:
+        **COMMON,
+    threads: 1
+    conda:
+        conda_env
+    resources:
+        runtime=chunk_runtime_minutes(_PAPER, pooled_runs=default_pooled_runs(_PAPER)),
+        mem_mb=2000,
+    shell:
+        "{params.sbotlab} race-sample --evolution {input.evolution} --out {output} --of paper "
+        "--workflow-config {params.config_json} > {log} 2>&1"
+
+
+ALL_TARGETS.append(f"{DATA}/race_sample.nc")
