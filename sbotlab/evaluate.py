@@ -242,7 +242,13 @@ RESULT_FIELDS = ("d_rr", "n_collisions", "n_contacts", "gripper", "end_step", "g
 # a multiple of PAD_MULTIPLE rows, so each trial's result is bitwise the one a
 # full batch gives (tests/test_early_exit.py).
 
-SEGMENT_STEPS = 25
+# Steps per segment.  Each segment costs a fixed ~2 ms on the CPU (per block: slicing its rows
+# out, gathering its weights, the loop's start; 4,096 rows), which 50 steps spread thinner than
+# 25 did: 10-20 % less CPU time per needed trial-step on the evolution's batch (100 x 40, random
+# or evolved genotypes) and 0-7 % on a selection batch (10 x 720, with refills), measured in one
+# process, alternating (README, Measured performance); 100 was slower on the selection batch
+# (finished rows wait longer for their refill).
+SEGMENT_STEPS = 50
 # Rows per block, a multiple of PAD_MULTIPLE.  128 measured about 8 % faster
 # than 256 on the engine benchmark (the network alone: 52 against 61 ns per
 # trial-step), 512 slower.
