@@ -141,10 +141,10 @@ def job_trials(rule: str, config: dict, pooled_runs: int, racing_fraction: float
         n = _pairs(int(sel["theta_n"])) * int(sel["trials_per_duplet"])
         fraction = racing_fraction if sel.get("method", "exhaustive") == "racing" else 1.0
         return pool_size(config, pooled_runs) / int(sel["chunks"]) * n * fraction
-    if rule == "race_sample":  # one chunk of the paper scale's size, raced at its settings, on this scale's pool
+    if rule == "race_sample":  # one chunk of another scale's size, raced at its settings, on this scale's pool
         from .config import workflow_config
 
-        target = workflow_config(overrides={"scale": "paper"})
+        target = workflow_config(overrides={"scale": config["race_sample"]["of"]})
         ts = target["selection"]
         per_chunk = -(-pool_size(target, default_pooled_runs(target)) // int(ts["chunks"]))
         here = pooled_runs * max(0, int(ev["generations"]) - int(sel["first_generation"])) // int(ts["stride"])

@@ -177,6 +177,14 @@ class SnapshotsConfig(_Stage):
 
 
 @dataclass(frozen=True)
+class RaceSampleConfig(_Stage):
+    """Section ``race_sample``: the estimate's sample of raced selection (one chunk, another scale's settings)."""
+
+    SECTION: ClassVar[str] = "race_sample"
+    of: Literal["test", "quick", "paper"] = knob("the scale whose selection settings (and chunk size) are raced")
+
+
+@dataclass(frozen=True)
 class PoolRolesConfig(_Stage):
     """Section ``pool_roles``: role ratios of the best selection-pool members (sensitivity chapter)."""
 

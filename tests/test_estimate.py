@@ -26,11 +26,18 @@ def test_work_model_counts_the_trials_each_job_runs():
     exhaustive = cfg.merge(paper, {"selection": {"method": "exhaustive"}})
     assert estimate.job_trials("select_chunk", exhaustive, 4, 0.25) == 20_000 / 20 * 36_000
     assert estimate.job_trials("posteval", paper, 4, 1.0) == 36_000
-    # The race sample: one paper-sized chunk (1,000 members) at the paper's settings, or this scale's whole pool.
+    # The race sample: one paper-sized chunk (1,000 members) at the paper's settings, or this scale's whole pool;
+    # at the quick scale the paper's settings too, at the test scale its own.
+    assert paper["race_sample"]["of"] == "paper" == _config("quick")["race_sample"]["of"]
     assert estimate.job_trials("race_sample", paper, 4, 0.1) == pytest.approx(1000 * 36_000 * 0.1)
+    assert estimate.job_trials("race_sample", _config("quick"), 4, 0.1) == pytest.approx(1000 * 36_000 * 0.1)
     test = _config("test")
-    pool = 1 * (test["evolution"]["generations"] - test["selection"]["first_generation"])
-    assert pool < 1000 and estimate.job_trials("race_sample", test, 1, 0.5) == pytest.approx(pool * 36_000 * 0.5)
+    ev, sel = test["evolution"], test["selection"]
+    assert test["race_sample"]["of"] == "test"
+    chunk = -(-estimate.pool_size(test, estimate.default_pooled_runs(test)) // sel["chunks"])
+    here = (ev["generations"] - sel["first_generation"]) // sel["stride"]
+    trials = sel["theta_n"] * (sel["theta_n"] + 1) // 2 * sel["trials_per_duplet"]
+    assert estimate.job_trials("race_sample", test, 1, 0.5) == pytest.approx(min(here, chunk) * trials * 0.5)
     assert estimate.job_trials("figure", paper, 4, 1.0) == 0
     # N robots cost (N / 2)^2 two-robot trials each: N = 2, 3, 4, 6
     assert estimate.job_trials("scalability", paper, 4, 1.0) == 1000 * (1 + 2.25 + 4 + 9)

@@ -10,7 +10,7 @@ from sbotlab import cli, config, stages
 from sbotlab.config import ConfigError, knob
 
 SECTIONS = (stages.EvolutionConfig, stages.SelectionConfig, stages.PostevalConfig, stages.SnapshotsConfig,
-            stages.PoolRolesConfig, stages.NoiseConfig, stages.PhasesConfig, stages.RobotTestsConfig,
+            stages.RaceSampleConfig, stages.PoolRolesConfig, stages.NoiseConfig, stages.PhasesConfig, stages.RobotTestsConfig,
             stages.ScalabilityConfig)
 
 

@@ -34,6 +34,10 @@ noise:
 phases:
   trials: 1000
   seed: 4004
+# the estimate's sample of raced selection (race_sample.nc; sbotlab estimate, book/performance.md):
+# one chunk of this pool raced at the selection settings of the scale `of` names, a chunk of its size
+race_sample:
+  of: paper
 pool_roles:
   top: 8            # best selection-pool members post-evaluated for their role ratios (sensitivity chapter)
 snapshots:

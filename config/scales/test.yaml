@@ -34,6 +34,12 @@ noise:
 phases:
   trials: 32
   seed: 4004
+# the estimate's sample of raced selection (race_sample.nc; sbotlab estimate, book/performance.md):
+# one chunk of this pool raced at the selection settings of the scale `of` names, a chunk of its size
+# (test: its own settings; the paper's 36,000 trials per member would cost more than the rest of
+# a test build's selection)
+race_sample:
+  of: test
 pool_roles:
   top: 3            # best selection-pool members post-evaluated for their role ratios (sensitivity chapter)
 snapshots:

@@ -538,11 +538,9 @@ def chunk_arguments(p):
 def race_sample_arguments(p):
     p.add_argument("--evolution", required=True, help="evolution.nc (combined runs) whose pool the sample races")
     p.add_argument("--out", required=True, help="the sample's dataset (a selection chunk) to write")
-    p.add_argument("--workflow-config", default=None, help="this build's resolved workflow config: its pool's first generation")
-    p.add_argument("--scale", default="quick", choices=("test", "quick", "paper"),
-                   help="without --workflow-config: the scale file giving the pool's first generation")
-    p.add_argument("--of", default="paper", choices=("test", "quick", "paper"),
-                   help="the scale whose selection settings are raced (default: paper)")
+    from .. import stages
+
+    stages.add_options(p, stages.uses(stages.SelectionConfig, "first_generation"), stages.RaceSampleConfig)
     return run_race_sample
 
 
@@ -573,15 +571,16 @@ def run_race_sample(args) -> int:
     from ..config import workflow_config
     from ..estimate import default_pooled_runs
 
-    (this,), config = stages.from_args(args, stages.SelectionConfig)
-    target = workflow_config(overrides={"scale": args.of})
+    (this, sample), config = stages.from_args(args, stages.uses(stages.SelectionConfig, "first_generation"),
+                                              stages.RaceSampleConfig)
+    target = workflow_config(overrides={"scale": sample.of})
     out = writable_output(args.out)
     evo = check_evolution(contracts.load_evolution(args.evolution, load=False), args.evolution)
     ds = race_sample(evo, this.first_generation, target, default_pooled_runs(target))
     write_dataset(ds, out, config=config, seed=int(ds.attrs["seed"]), contract=contracts.RACE_SAMPLE)
     n, trials = ds.sizes["member"], int(ds.attrs["n_trials"])
-    print(f"race sample at the {args.of} scale's selection settings: {n} of {ds.attrs['pool_size']} pool members "
-          f"(the {args.of} scale's chunk: {ds.attrs['sample_members_per_chunk']}) x {trials} trials; "
+    print(f"race sample at the {sample.of} scale's selection settings: {n} of {ds.attrs['pool_size']} pool members "
+          f"(the {sample.of} scale's chunk: {ds.attrs['sample_members_per_chunk']}) x {trials} trials; "
           f"{int((ds['dropped_round'] < 0).sum())} survived; member-trials run "
           f"{int(ds['trials_evaluated'].sum()) / max(n * trials, 1):.1%} of exhaustive, in {ds.attrs['eval_seconds']:.1f} s")
     return 0

@@ -63,10 +63,10 @@ ALL_TARGETS.append(f"{DATA}/selection.nc")
 
 
 # The estimate's sample of racing (sbotlab estimate, book/performance.md): one
-# chunk of this pool raced at the paper scale's selection settings, a chunk
-# of the paper's size, so that the projected selection time rests on racing
-# as the paper scale runs it.
-_PAPER = workflow_config(overrides={"scale": "paper"})
+# chunk of this pool raced at another scale's selection settings (race_sample.of:
+# the paper's at the quick and paper scales), a chunk of that scale's size, so
+# that the projected selection time rests on racing as that scale runs it.
+_RACED = workflow_config(overrides={"scale": config["race_sample"]["of"]})
 
 
 rule race_sample:
@@ -80,14 +80,16 @@ rule race_sample:
         f"{BENCH}/selection/race_sample.tsv"
     params:
         **COMMON,
+        settings=settings(race_sample=config["race_sample"], first_generation=SEL["first_generation"],
+                          raced=_RACED["selection"]),
     threads: 1
     conda:
         conda_env
     resources:
-        runtime=chunk_runtime_minutes(_PAPER, pooled_runs=default_pooled_runs(_PAPER)),
+        runtime=chunk_runtime_minutes(_RACED, pooled_runs=default_pooled_runs(_RACED)),
         mem_mb=2000,
     shell:
-        "{params.sbotlab} race-sample --evolution {input.evolution} --out {output} --of paper "
+        "{params.sbotlab} race-sample --evolution {input.evolution} --out {output} "
         "--workflow-config {params.config_json} > {log} 2>&1"
 
 

@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: sbotlab workflow configuration (a scale file merged with config/config.yaml)
 type: object
 additionalProperties: false
-required: [scale, evolution, selection, posteval, noise, phases, snapshots, pool_roles, robot_tests, scalability]
+required: [scale, evolution, selection, race_sample, posteval, noise, phases, snapshots, pool_roles, robot_tests, scalability]
 $defs:
   seed: {type: integer, minimum: 0, maximum: 4294967295}
   theta_n: {type: integer, minimum: 1, maximum: 360}
@@ -117,6 +117,12 @@ properties:
     properties:
       trials_per_duplet: {$ref: "#/$defs/count", description: "recorded trials per Theta_8 duplet to pick Fig. 3's trials from"}
       seed: {$ref: "#/$defs/seed"}
+  race_sample:
+    type: object
+    additionalProperties: false
+    required: [of]
+    properties:
+      of: {enum: [test, quick, paper], description: "the scale whose selection settings the race sample races (one chunk of that scale's size)"}
   pool_roles:
     type: object
     additionalProperties: false
