@@ -5,11 +5,11 @@ daemon); the workflow then runs at the test scale through profiles/slurm, with
 tests/slurm/profile on top (job status from squeue).  Skipped where there is no
 sbatch, so `make test` passes on a laptop; CI installs slurm-wlm and munge.
 
-Through SLURM go every job that computes a dataset of the main pipeline (target
-`datasets`, without the sensitivity variants' re-runs of the same stages:
-``--omit-from variant_evolve``) and one job of each other kind (a figure, a
-chapter).  The variants' jobs and the rest of the book's jobs run the same
-commands with other settings or wildcards; the local run of the whole DAG
+Through SLURM goes the chain of the paper's main result at the test scale: both
+evolution runs, their combination, the selection chunks and their merge, the
+post-evaluation, one figure of it (Fig. 4a) and one chapter.  The other stages'
+jobs are the same kind of job (one ``python -m sbotlab <command>`` on datasets,
+with its rule's runtime and memory); the local run of the whole DAG
 (``e2e_root``) builds them, and a dry run checks that every job of the whole DAG
 asks for a runtime and memory.  Each SLURM job here costs two Snakemake start-ups
 (the job script's and its job step's), about 4 s of CPU on these 2-core machines,
@@ -42,9 +42,9 @@ on_cluster = [
 
 SLURM_DIR = REPO / "tests" / "slurm"
 PROFILE_ARGS = ("--profile", "profiles/slurm", "--profile", "tests/slurm/profile")
-# Every dataset but the variants', one figure job and one chapter job.
-TARGETS = ("datasets", "figures/test/fig5.png", "book/_executed/test/noise.ipynb", "--omit-from", "variant_evolve")
-VARIANT_DATASETS = ("data/test/variants/", "data/test/variants_summary.nc")
+# Evolution, selection and post-evaluation, a figure of it and a chapter that reads it.
+TARGETS = ("data/test/posteval.nc", "figures/test/fig4a.png", "book/_executed/test/posteval.ipynb")
+CHAIN = {"evolve", "evolution_combined", "select_chunk", "select_merge", "posteval", "figure", "book_notebook"}
 SUBMITTED = re.compile(r"Job (\d+) has been submitted with SLURM jobid (\d+) \(log: (.+)\)\.")
 RUN_ID = re.compile(r"SLURM run ID: (\S+)")
 
@@ -81,7 +81,7 @@ def run_snakemake(root, env, *args, timeout=1800, check=True):
 
 
 def planned_jobs(root, targets=TARGETS) -> dict[str, dict]:
-    """{SLURM comment: {rule, runtime, mem_mb, threads}} for every job of a local dry run (the rules' own resources)."""
+    """{SLURM comment: {rule, runtime, mem_mb, threads, outputs}} for every job of a local dry run (the rules' own resources)."""
     out = snakemake(root, *targets, "-n", "--cores", "1", "--config", "scale=test", timeout=300).stdout
     jobs = {}
     for block in re.split(r"\n(?=rule \w+:\n)", out):
@@ -94,7 +94,7 @@ def planned_jobs(root, targets=TARGETS) -> dict[str, dict]:
         comment = f"rule_{head.group(1)}" + (f"_wildcards_{'_'.join(wildcards)}" if wildcards else "")
         assert comment not in jobs, f"two planned jobs map to the SLURM comment {comment}"
         jobs[comment] = {"rule": head.group(1), "runtime": int(resources.get("runtime", 0)), "mem_mb": int(resources.get("mem_mb", 0)),
-                         "threads": int(fields.get("threads", 1))}
+                         "threads": int(fields.get("threads", 1)), "outputs": fields.get("output", "").split(", ")}
     return jobs
 
 
@@ -165,17 +165,15 @@ def test_profiles_combine(monkeypatch, tmp_path):
 
 @apply(on_cluster)
 def test_workflow_through_slurm(slurm_env, request, tmp_path_factory, capsys):
-    """Every job that makes a dataset of the test-scale DAG, a figure job and a chapter job go through sbatch
-    with their rule's runtime and memory, and the datasets are bitwise those of the local `--cores 2` run."""
+    """Evolution, selection, post-evaluation, a figure job and a chapter job go through sbatch with their
+    rule's runtime and memory, and the datasets are bitwise those of the local `--cores 2` run."""
     root = copy_worktree(tmp_path_factory.mktemp("slurm-run") / "sbotlab")
     whole = planned_jobs(root, targets=())
     lacking = sorted(c for c, job in whole.items() if job["rule"] not in ("all", "workflow_config")
                      and not (job["runtime"] > 0 and job["mem_mb"] > 0))
     assert not lacking, f"jobs of the DAG without a runtime and memory for SLURM: {lacking}"
     plan = planned_jobs(root)
-    assert {"evolve", "select_chunk", "posteval", "scalability", "figure", "book_notebook"} <= {
-        job["rule"] for job in plan.values()}
-    assert not any(job["rule"].startswith("variant") for job in plan.values())
+    assert {job["rule"] for job in plan.values()} == CHAIN, "the planned SLURM jobs are not the chain to Fig. 4a"
     started = time.monotonic()
     proc = run_snakemake(root, slurm_env, *PROFILE_ARGS, *TARGETS, "--config", "scale=test")
     elapsed = time.monotonic() - started
@@ -207,13 +205,15 @@ def test_workflow_through_slurm(slurm_env, request, tmp_path_factory, capsys):
     # test worker: asked for only now, it ran beside the SLURM run)
     e2e_root = request.getfixturevalue("e2e_root")
     local, cluster = digests(e2e_root), digests(root)
-    assert set(cluster) == {path for path in local if not path.startswith(VARIANT_DATASETS)}
+    made = {out for job in plan.values() for out in job["outputs"] if out.endswith(".nc")}
+    assert {"data/test/evolution.nc", "data/test/selection.nc", "data/test/posteval.nc"} <= made
+    assert made <= set(cluster) <= set(local), (sorted(made - set(cluster)), sorted(set(cluster) - set(local)))
     differ = [path for path in cluster if cluster[path] != local[path]]
     assert not differ, f"datasets differ between the SLURM run and the local --cores 2 run: {differ}"
 
     rules = sorted({job["rule"] for job in plan.values()})
     with capsys.disabled():
-        print(f"\nSLURM: the test scale's datasets (variants aside), a figure and a chapter completed through SLURM in {elapsed:.0f} s: "
+        print(f"\nSLURM: evolution, selection, post-evaluation, a figure and a chapter completed through SLURM in {elapsed:.0f} s: "
               f"{len(submitted)} jobs submitted "
               f"({len(rules)} rules; {len(local_rules)} local: {', '.join(sorted(local_rules))}), all COMPLETED; "
               f"{len(cluster)} datasets bitwise equal to the local --cores 2 run")
