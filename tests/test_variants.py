@@ -221,8 +221,6 @@ def test_paired_tie():
 
 @pytest.mark.slow
 def test_variants_run_at_the_test_scale_and_the_chapter_renders_them(e2e_root):
-    from sbotlab import io
-
     data = e2e_root / "data" / "test"
     cfg = yaml.safe_load((e2e_root / "config" / "scales" / "test.yaml").read_text())
     names = list(cfg["variants"])
@@ -236,9 +234,12 @@ def test_variants_run_at_the_test_scale_and_the_chapter_renders_them(e2e_root):
     # A variant's own settings reach its jobs: the quantised variant runs one evolutionary run.
 
     assert contracts.load_evolution(data / "variants" / "quantised" / "evolution.nc").sizes["run"] == 1
-    # Its world is really another world: same seeds, different evolution.
-    d = io.digests([data / "evolution.nc", data / "variants" / "motor_relative" / "evolution.nc"])
-    assert len(set(d.values())) == 2
+    # Its world is really another world: same seeds, different evolution (the fitness records, not the
+    # embedded config, which differs whatever the world does).
+    base = contracts.load_evolution(data / "evolution.nc")
+    other = contracts.load_evolution(data / "variants" / "motor_relative" / "evolution.nc")
+    assert list(base.run.values) == list(other.run.values)
+    assert not np.array_equal(base.mean_fitness.values, other.mean_fitness.values)
     summary = contracts.load_variants_summary(data / "variants_summary.nc")
     assert list(summary.variant.values) == ["baseline", *names]
     page = (e2e_root / "book" / "_build" / "test" / "html" / "sensitivity.html").read_text()
