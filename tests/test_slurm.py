@@ -207,7 +207,10 @@ def test_workflow_through_slurm(slurm_env, request, tmp_path_factory, capsys):
     local, cluster = digests(e2e_root), digests(root)
     made = {out for job in plan.values() for out in job["outputs"] if out.endswith(".nc")}
     assert {"data/test/evolution.nc", "data/test/selection.nc", "data/test/posteval.nc"} <= made
-    assert made <= set(cluster) <= set(local), (sorted(made - set(cluster)), sorted(set(cluster) - set(local)))
+    # the planned datasets and the evolution runs' checkpoints, nothing else, and each one the local run made too
+    checkpoints = {path for path in cluster if path.startswith("data/test/checkpoints/")}
+    assert len(checkpoints) == 2 and set(cluster) == made | checkpoints, (sorted(made ^ set(cluster)), sorted(checkpoints))
+    assert set(cluster) <= set(local), sorted(set(cluster) - set(local))
     differ = [path for path in cluster if cluster[path] != local[path]]
     assert not differ, f"datasets differ between the SLURM run and the local --cores 2 run: {differ}"
 
