@@ -1,6 +1,8 @@
 """Verdicts (sbotlab.compare) on constructed cases, and the scorecard computed from constructed datasets."""
 from __future__ import annotations
 
+import shutil
+
 import numpy as np
 import pytest
 import xarray as xr
@@ -136,12 +138,12 @@ def _write(ds, path):
     return io.write_dataset(ds, path, config={"scale": "constructed"}, contract=contracts.contract_for(path))
 
 
-def _datasets(tmp_path, asym_successes=95, ra_skips=10):
-    """Datasets built from their contracts, holding what the scorecard reads at a size where every verdict is
-    comparable (the rest filled in)."""
+def _evolution():
+    return contracts.EVOLUTION.build(reached_F100=[1, 1, 1, 1] + [0] * 16, sizes={"generation": 10_000, "gene": 1})
+
+
+def _posteval(asym_successes=95):
     rng = np.random.default_rng(0)
-    evo = contracts.EVOLUTION.build(reached_F100=[1, 1, 1, 1] + [0] * 16, sizes={"generation": 10_000, "gene": 1})
-    _write(evo, tmp_path / "evolution.nc")
     sym = np.array([True] * 8 + [False] * 28)
     success = np.zeros((36, N_TRIALS), dtype=bool)
     for d in range(36):
@@ -150,23 +152,55 @@ def _datasets(tmp_path, asym_successes=95, ra_skips=10):
     gripper = np.where(sym[:, None], rng.integers(0, 2, (36, N_TRIALS)), 0)
     share_l = np.array([(gripper[d][success[d]] == 0).mean() for d in range(36)])
     role = np.maximum(share_l, 1 - share_l)
-    pe = contracts.POSTEVAL.build(success=success, symmetric=sym, role_ratio=role)
-    _write(pe, tmp_path / "posteval.nc")
+    return contracts.POSTEVAL.build(success=success, symmetric=sym, role_ratio=role)
+
+
+def _noise_sweep():
     levels = np.array([0.0, 0.01, 0.03, 0.1, 0.3, 1.0])
     mean = np.array([[95.0] * 6, [5, 20, 60, 92, 95, 95], [94.0] * 6])  # asymmetric, symmetric, symmetric+1
-    ns = contracts.NOISE_SWEEP.build(mean_fitness=mean, fitness_ci_low=mean - 2, fitness_ci_high=mean + 2,
-                                     condition=["asymmetric", "symmetric", "symmetric+1"], noise_scale=levels,
-                                     sizes={"trial": N_TRIALS})
-    _write(ns, tmp_path / "noise_sweep.nc")
+    return contracts.NOISE_SWEEP.build(mean_fitness=mean, fitness_ci_low=mean - 2, fitness_ci_high=mean + 2,
+                                       condition=["asymmetric", "symmetric", "symmetric+1"], noise_scale=levels,
+                                       sizes={"trial": N_TRIALS})
+
+
+def _phases(ra_skips=10):
     skip = np.array([[ra_skips / N_TRIALS, 0.5]] * 3)
-    ph = contracts.PHASES.build(ra_skip_fraction=skip, ra_skip_n=np.array([[N_TRIALS, 10]] * 3),
-                                group=["asymmetric", "symmetric", "all"], outcome=["success", "failure"], other_sizes=1)
-    _write(ph, tmp_path / "phases.nc")
-    sel = contracts.SELECTION.build(fallback_used=False, chosen_run=2, chosen_generation=7_000, chosen_success_rate=0.96,
-                                    attrs={"n_trials": 36_000, "pool_size": 20_000}, other_sizes=1)
-    _write(sel, tmp_path / "selection.nc")
-    _write(_robot_tests(), tmp_path / "robot_tests.nc")
-    return tmp_path
+    return contracts.PHASES.build(ra_skip_fraction=skip, ra_skip_n=np.array([[N_TRIALS, 10]] * 3),
+                                  group=["asymmetric", "symmetric", "all"], outcome=["success", "failure"],
+                                  other_sizes=1)
+
+
+def _selection():
+    return contracts.SELECTION.build(fallback_used=False, chosen_run=2, chosen_generation=7_000,
+                                     chosen_success_rate=0.96, attrs={"n_trials": 36_000, "pool_size": 20_000},
+                                     other_sizes=1)
+
+
+@pytest.fixture(scope="module")
+def _default_data(tmp_path_factory):
+    """The default datasets, written once for the module (writing them is what these tests spend most on)."""
+    root = tmp_path_factory.mktemp("scorecard")
+    for name, build in (("evolution", _evolution), ("posteval", _posteval), ("noise_sweep", _noise_sweep),
+                        ("phases", _phases), ("selection", _selection), ("robot_tests", lambda: _robot_tests())):
+        _write(build(), root / f"{name}.nc")
+    return root
+
+
+@pytest.fixture
+def scorecard_data(_default_data):
+    """``make(dest, asym_successes=95, ra_skips=10)``: datasets holding what the scorecard reads at a size where
+    every verdict is comparable (the rest filled in from the contracts); only a dataset that differs from the
+    default is written anew."""
+    def make(dest, asym_successes=95, ra_skips=10):
+        dest.mkdir(parents=True, exist_ok=True)
+        for f in _default_data.glob("*.nc"):
+            shutil.copyfile(f, dest / f.name)
+        if asym_successes != 95:
+            _write(_posteval(asym_successes), dest / "posteval.nc")
+        if ra_skips != 10:
+            _write(_phases(ra_skips), dest / "phases.nc")
+        return dest
+    return make
 
 
 def _robot_tests(first=252, recovered=105):
@@ -194,8 +228,8 @@ def _verdicts(data_dir):
     return {row.claim: row.verdict.status for row in compare.scorecard(data_dir)}
 
 
-def test_scorecard_has_one_row_per_headline_claim(tmp_path):
-    rows = compare.scorecard(_datasets(tmp_path))
+def test_scorecard_has_one_row_per_headline_claim(tmp_path, scorecard_data):
+    rows = compare.scorecard(scorecard_data(tmp_path))
     assert len(rows) == 13
     assert {r.chapter for r in rows} == {"evolution", "posteval", "noise", "dynamics", "robot_tests", "selection"}
     verdicts = {r.claim: r.verdict.status for r in rows}
@@ -203,26 +237,24 @@ def test_scorecard_has_one_row_per_headline_claim(tmp_path):
     assert all(r.paper and r.build and r.scale for r in rows)
 
 
-def test_scorecard_verdict_flips_when_a_value_crosses_the_band_edge(tmp_path):
-    (tmp_path / "a").mkdir(), (tmp_path / "b").mkdir()
+def test_scorecard_verdict_flips_when_a_value_crosses_the_band_edge(tmp_path, scorecard_data):
     claim = "successful trials go through a role-allocation phase"
     # 34 of 100 skip: 66 % go through, whose 95 % interval still reaches 75 %; 35 skip: it no longer does
     assert compare.binomial_ci(66, 100)[1] >= 0.75 > compare.binomial_ci(65, 100)[1]
-    before = _verdicts(_datasets(tmp_path / "a", ra_skips=34))
-    after = _verdicts(_datasets(tmp_path / "b", ra_skips=35))
+    before = _verdicts(scorecard_data(tmp_path / "a", ra_skips=34))
+    after = _verdicts(scorecard_data(tmp_path / "b", ra_skips=35))
     assert before[claim] == REPRODUCED and after[claim] == NOT_REPRODUCED
     assert {k: v for k, v in before.items() if k != claim} == {k: v for k, v in after.items() if k != claim}
 
 
-def test_scorecard_success_rate_flips_at_the_band_edge(tmp_path):
-    (tmp_path / "a").mkdir(), (tmp_path / "b").mkdir()
+def test_scorecard_success_rate_flips_at_the_band_edge(tmp_path, scorecard_data):
     claim = "median success rate, asymmetric starts (Fig. 4a)"
-    assert _verdicts(_datasets(tmp_path / "a", asym_successes=90))[claim] == REPRODUCED
-    assert _verdicts(_datasets(tmp_path / "b", asym_successes=80))[claim] == NOT_REPRODUCED
+    assert _verdicts(scorecard_data(tmp_path / "a", asym_successes=90))[claim] == REPRODUCED
+    assert _verdicts(scorecard_data(tmp_path / "b", asym_successes=80))[claim] == NOT_REPRODUCED
 
 
-def test_symmetric_plus_one_must_be_flat_beside_the_asymmetric_line(tmp_path):
-    data = _datasets(tmp_path)
+def test_symmetric_plus_one_must_be_flat_beside_the_asymmetric_line(tmp_path, scorecard_data):
+    data = scorecard_data(tmp_path)
     claim = "Fig. 5: fitness of symmetric + 1° starts (at the asymmetric level) does not depend on noise"
     assert _verdicts(data)[claim] == REPRODUCED
     ns = xr.open_dataset(data / "noise_sweep.nc", engine="h5netcdf").load()
@@ -248,8 +280,8 @@ def test_robot_test_rows_flip_at_the_band_edges(tmp_path):
         assert {k: got[k] for k in verdicts} == verdicts, name
 
 
-def test_scorecard_reads_the_datasets_not_constants(tmp_path):
-    data = _datasets(tmp_path)
+def test_scorecard_reads_the_datasets_not_constants(tmp_path, scorecard_data):
+    data = scorecard_data(tmp_path)
     ns = xr.open_dataset(data / "noise_sweep.nc", engine="h5netcdf").load()
     ns["mean_fitness"].loc[{"condition": "asymmetric", "noise_scale": 0.0}] = 40.0
     ns.close()

@@ -21,12 +21,12 @@ def test_race_rounds_double_up_to_the_whole_set():
 def _constructed_evaluate(means, spread, seed):
     """A stand-in for evaluate.evaluate: member g's trial fitness is means[g] + uniform(+-spread), fixed per (g, trial)."""
 
+    table = np.random.default_rng([seed, 7]).uniform(-spread, spread, (len(means), 10_000 * 64))
+
     def fake(genotypes, trials, noise_scale=1.0, world_overrides=None):
         g = np.asarray(genotypes)[:, 0].astype(int)  # gene 0 carries the member's index
         key = np.asarray(trials.duplet) * 10_000 + np.asarray(trials.repeat)
-        rng = np.random.default_rng([seed, 7])
-        table = rng.uniform(-spread, spread, (len(means), 10_000 * 64))
-        F = np.ascontiguousarray(np.clip(np.asarray(means)[g, None] + table[g][:, key], 0, 100))
+        F = np.ascontiguousarray(np.clip(np.asarray(means)[g, None] + table[g[:, None], key[None, :]], 0, 100))
         dims = ("genotype", "trial")
         return xr.Dataset({"F": (dims, F), "gripped": (dims, F > 50), "n_collisions": (dims, np.zeros(F.shape, np.int32))})
 
