@@ -326,7 +326,8 @@ def test_phases_figures_with_successes(tmp_path, analysed):
     from sbotlab.plots.common import save_figure
 
     for fn in (plot.plot_durations, plot.plot_activation, plot.plot_example, plot.plot_symmetry):
-        written = save_figure(fn(analysed, {"scale": "test"}), tmp_path / f"{fn.__name__}.png")
+        # PNG only: test_cli_traces_phases_figures checks the PDFs of the same figures
+        written = save_figure(fn(analysed, {"scale": "test"}), tmp_path / f"{fn.__name__}.png", formats=("png",))
         assert written
         for p in written:
             assert_figure(p)
