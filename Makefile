@@ -25,7 +25,7 @@ reproduce: $(STAMP)
 	$(VENV)/bin/snakemake --cores 2 $(if $(SCALE),--config scale=$(SCALE)) $(SNAKEMAKE_ARGS)
 
 test: $(STAMP)
-	SBOTLAB_JAX_CACHE=$(CURDIR)/.cache/jax $(VENV)/bin/python -m pytest -q -n $(TEST_WORKERS) --dist loadgroup
+	$(VENV)/bin/python -m pytest -q -n $(TEST_WORKERS) --dist loadgroup
 
 clean-venv:
 	rm -rf $(VENV)

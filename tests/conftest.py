@@ -21,6 +21,10 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
+# The suite's persistent compilation cache, for the tests in this process (sbotlab reads it when first
+# imported, which is after this file) and for the processes they start: a second run of the suite, or
+# of part of it, loads the kernels the first one compiled.
+os.environ.setdefault("SBOTLAB_JAX_CACHE", str(REPO / ".cache" / "jax"))
 _RUNNING: dict = {}  # the test being set up or run
 
 
@@ -78,7 +82,6 @@ def snakemake(root: Path, *args, timeout=900, check=True):
     if item is not None and item.get_closest_marker("slow") is None:
         raise AssertionError(f"{item.nodeid} runs snakemake but is not marked slow")
     env = dict(os.environ)
-    env.setdefault("SBOTLAB_JAX_CACHE", str(REPO / ".cache" / "jax"))
     cmd = [sys.executable, "-m", "snakemake", *args]
     proc = subprocess.run(cmd, cwd=root, capture_output=True, text=True, timeout=timeout, env=env)
     if check and proc.returncode != 0:

@@ -214,7 +214,6 @@ def _evolve_jobs(root: Path) -> list[int]:
 
 def _popen_snakemake(root: Path, *args, env=None):
     e = dict(os.environ)
-    e.setdefault("SBOTLAB_JAX_CACHE", str(Path(__file__).resolve().parents[1] / ".cache" / "jax"))
     e.update(env or {})
     return subprocess.Popen([sys.executable, "-m", "snakemake", *args], cwd=root, env=e,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

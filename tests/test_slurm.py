@@ -70,8 +70,6 @@ def slurm_env(tmp_path_factory):
 
 def run_snakemake(root, env, *args, timeout=1800, check=True):
     """Snakemake from this interpreter in ``root`` with ``env`` (the cluster's SLURM_CONF)."""
-    env = dict(env)
-    env.setdefault("SBOTLAB_JAX_CACHE", str(REPO / ".cache" / "jax"))
     proc = subprocess.run([sys.executable, "-m", "snakemake", *args], cwd=root, env=env,
                           capture_output=True, text=True, timeout=timeout)
     if check and proc.returncode != 0:
@@ -233,7 +231,6 @@ def test_cancelled_evolution_resumes(slurm_env, request, tmp_path_factory):
     # Each checkpoint write holds 20 s before its rename: the job is still running when the first
     # checkpoint (generation 2 of 6) appears, and the next one cannot land before the cancel.
     env = dict(slurm_env, SBOTLAB_TEST_CHECKPOINT_DELAY="20")
-    env.setdefault("SBOTLAB_JAX_CACHE", str(REPO / ".cache" / "jax"))
     first_log = root / "first-attempt.log"
     with open(first_log, "w") as out:
         proc = subprocess.Popen([sys.executable, "-m", "snakemake", *args], cwd=root, env=env,
