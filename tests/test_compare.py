@@ -181,23 +181,23 @@ def _default_data(tmp_path_factory):
     """The default datasets, written once for the module (writing them is what these tests spend most on)."""
     root = tmp_path_factory.mktemp("scorecard")
     for name, build in (("evolution", _evolution), ("posteval", _posteval), ("noise_sweep", _noise_sweep),
-                        ("phases", _phases), ("selection", _selection), ("robot_tests", lambda: _robot_tests())):
+                        ("phases", _phases), ("selection", _selection), ("robot_tests", _robot_tests)):
         _write(build(), root / f"{name}.nc")
     return root
 
 
 @pytest.fixture
 def scorecard_data(_default_data):
-    """``make(dest, asym_successes=95, ra_skips=10)``: datasets holding what the scorecard reads at a size where
-    every verdict is comparable (the rest filled in from the contracts); only a dataset that differs from the
-    default is written anew."""
-    def make(dest, asym_successes=95, ra_skips=10):
+    """``make(dest, asym_successes=None, ra_skips=None)``: datasets holding what the scorecard reads at a size
+    where every verdict is comparable (the rest filled in from the contracts); only the dataset of a value
+    given is written anew, the others are the defaults' copies."""
+    def make(dest, asym_successes=None, ra_skips=None):
         dest.mkdir(parents=True, exist_ok=True)
         for f in _default_data.glob("*.nc"):
             shutil.copyfile(f, dest / f.name)
-        if asym_successes != 95:
+        if asym_successes is not None:
             _write(_posteval(asym_successes), dest / "posteval.nc")
-        if ra_skips != 10:
+        if ra_skips is not None:
             _write(_phases(ra_skips), dest / "phases.nc")
         return dest
     return make
