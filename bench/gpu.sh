@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# GPU figures for the README, on a machine with an NVIDIA GPU and CUDA 12 drivers:
+# GPU figures (docs/gpu.md), on a machine with an NVIDIA GPU and CUDA 12 drivers:
 #   bash bench/gpu.sh            (from the project root; about 10 minutes)
 # 1. installs the CUDA build of JAX into .venv (the pinned environment plus jax[cuda12]);
 # 2. runs the engine benchmark on the evolution's batch (100 x 40) and on the batch of

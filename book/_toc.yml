@@ -11,6 +11,7 @@ chapters:
   - file: evolution
   - file: selection
   - file: posteval
+  - file: roles
   - file: trial
   - file: noise
   - file: sensitivity

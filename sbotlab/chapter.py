@@ -195,7 +195,8 @@ def table(df, formats=None, index: bool = False) -> Table:
 class ScorecardTable:
     """The scorecard's rows (:class:`sbotlab.compare.Row`) as one HTML table with links to the chapters."""
 
-    HEADER = ("claim (the chapter that shows it)", "paper", "this build, 95 % interval", "measured at", "verdict")
+    HEADER = ("claim (the chapter that shows it)", "paper", "this build, 95 % interval", "measured at", "verdict",
+              "across runs: best controllers reproducing it")
 
     def __init__(self, rows):
         self.rows = list(rows)
@@ -204,21 +205,28 @@ class ScorecardTable:
         from .compare import NOT_REPRODUCED
 
         esc = html.escape
-        head = "".join(f"<th>{esc(h)}</th>" for h in self.HEADER)
+        across = any(r.across_runs for r in self.rows)  # the last column only where some row reads the runs
+        head = "".join(f"<th>{esc(h)}</th>" for h in self.HEADER[:None if across else -1])
         body = []
         for r in self.rows:
             kind = r.verdict.status.split(" at ")[0].replace(" ", "-")
             verdict = f'<span class="sbotlab-verdict {kind}">{esc(r.verdict.status)}</span>'
             if r.verdict.reason:
                 verdict += f"<br><small>{esc(r.verdict.reason)}</small>"
-            if r.verdict.status == NOT_REPRODUCED:
+            if r.verdict.status == NOT_REPRODUCED and r.measured:
+                verdict += (f'<br><small>what produces this value is measured: <a href="{esc(r.measured)}">what '
+                            "sets the role</a>; why evolution gives it is unknown")
+                if r.why:
+                    verdict += f' (<a href="{esc(r.why)}">where this build differs</a>)'
+                verdict += "</small>"
+            elif r.verdict.status == NOT_REPRODUCED:
                 verdict += "<br><small>reason: unknown"
                 if r.why:
                     verdict += f' (untested hypotheses: <a href="{esc(r.why)}">where this build differs</a>)'
                 verdict += "</small>"
             claim = (f'{esc(r.claim)}<br><small><a href="{esc(r.chapter)}.html">'
                      f'{esc(CHAPTER_TITLES.get(r.chapter, r.chapter))}</a></small>')
-            cells = (claim, esc(r.paper), esc(r.build), esc(r.scale), verdict)
+            cells = (claim, esc(r.paper), esc(r.build), esc(r.scale), verdict) + ((esc(r.across_runs),) if across else ())
             body.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
         return (f'<table class="table sbotlab-table sbotlab-scorecard"><thead><tr>{head}</tr></thead>'
                 f'<tbody>{"".join(body)}</tbody></table>')
@@ -227,7 +235,8 @@ class ScorecardTable:
         lines = ["| " + " | ".join(self.HEADER) + " |", "|" + "---|" * len(self.HEADER)]
         for r in self.rows:
             lines.append("| " + " | ".join(str(c).replace("|", "\\|") for c in
-                                           (f"{r.claim} ({r.chapter})", r.paper, r.build, r.scale, r.verdict))
+                                           (f"{r.claim} ({r.chapter})", r.paper, r.build, r.scale, r.verdict,
+                                            r.across_runs))
                          + " |")
         return "\n".join(lines)
 
@@ -240,6 +249,7 @@ CHAPTER_TITLES = {
     "evolution": "Evolution",
     "selection": "Selection",
     "posteval": "Post-evaluation",
+    "roles": "What sets the role",
     "noise": "Noise and symmetry",
     "dynamics": "Neural dynamics",
     "robot_tests": "Robot-test protocol (Table 1)",

@@ -21,10 +21,11 @@ import argparse
 import importlib
 import json
 import os
+import shlex
 import sys
 from pathlib import Path
 
-from .io import DatasetError
+from .io import DatasetError, set_process_provenance
 from .seeds import is_seed
 
 
@@ -60,6 +61,10 @@ COMMANDS = {
                     "the selected controller cloned onto N robots: do they still assemble, into one structure?"),
     "pool-roles": ("sbotlab.analyses.variants:pool_roles_arguments",
                    "role ratios of the top selection-pool members, and which are tied"),
+    "run-findings": ("sbotlab.analyses.findings:run_findings_arguments",
+                     "every run's best genotype at several generations: success, roles, noise, RA phase"),
+    "role-map": ("sbotlab.analyses.findings:role_map_arguments",
+                 "who grips over a grid of start conditions with noise off, and how often noise changes it"),
     "variants-summary": ("sbotlab.analyses.variants:summary_arguments",
                          "one row per reconstruction variant (book/sensitivity.md)"),
     "figure": ("sbotlab.figures:figure_arguments",
@@ -67,6 +72,8 @@ COMMANDS = {
     "book-execute": ("sbotlab.book:execute_arguments", "execute one book notebook"),
     "book-build": ("sbotlab.book:build_arguments", "build the book's HTML (execution off, warnings as errors)"),
     "digest": ("sbotlab.book:digest_arguments", "content digests of datasets (compare two runs bitwise)"),
+    "check": ("sbotlab.datacheck:check_arguments",
+              "read every dataset of a data folder against its contract; list the damaged ones and how to rebuild each"),
     "estimate": ("sbotlab.estimate:estimate_arguments",
                  "measure a short sample of each stage and project the wall time of a scale"),
 }
@@ -187,6 +194,7 @@ def main(argv=None, commands=COMMANDS, prog="sbotlab", description=None, world=T
     argv = sys.argv[1:] if argv is None else list(argv)
     parser, subparsers = build_parser(argv, commands, prog, description, world)
     args = parser.parse_args(argv)
+    set_process_provenance(command=shlex.join([prog, *argv]))  # recorded in every dataset the command writes
     try:
         if world and args.world is not None:
             _use_world(args.world)

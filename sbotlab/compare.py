@@ -247,6 +247,8 @@ class Row:
     verdict: Verdict
     chapter: str  # page name, e.g. "posteval"
     why: str = ""  # for "not reproduced": a page#anchor with the stated reasons, or "" (unknown)
+    across_runs: str = ""  # runs whose last best controller reproduces the claim (run_findings.nc), or ""
+    measured: str = ""  # a page#anchor that measures what produces this build's value, or ""
 
 
 def _pct(x: float) -> str:
@@ -295,53 +297,68 @@ def selection_rows(data_dir) -> list[Row]:
     return rows
 
 
-def posteval_rows(data_dir) -> list[Row]:
-    """The scorecard's rows shown in the chapter on this stage."""
-    data, rows = Path(data_dir), []
-    pe = contracts.load_posteval(data / "posteval.nc")
+def posteval_claims(n_success, n_trials: int, role_ratio, symmetric) -> dict[str, tuple[str, str, Verdict]]:
+    """Fig. 4's four claims for one controller: {claim: (paper's value, this controller's value, verdict)}.
+
+    ``n_success`` and ``role_ratio`` are per duplet, ``n_trials`` the trials of
+    each duplet; the chosen controller's post-evaluation and every run's best
+    controller (``run_findings.nc``) are judged by this one rule.
+    """
     P = paper.POSTEVAL
-    sym = pe.symmetric.values.astype(bool)
-    success = pe.success.values.astype(bool)
-    n = int(pe.sizes["trial"])
-    scale = f"{len(sym)} duplets × {n:,} trials"
+    sym = np.asarray(symmetric, bool)
+    n_success = np.asarray(n_success)
+    rr = np.asarray(role_ratio, np.float64)
+    out = {}
     for name, mask in (("asymmetric", ~sym), ("symmetric", sym)):
         target = paper.value(P, f"median_success_{name}")
-        med, lo, hi = bootstrap_median_rate(success[mask].sum(axis=1), n)
+        med, lo, hi = bootstrap_median_rate(n_success[mask], n_trials)
         band = (target - 0.05, min(target + 0.05, 1.0))
-        verdict = band_verdict(med, lo, hi, band, n=n, min_n=MIN_TRIALS)
+        verdict = band_verdict(med, lo, hi, band, n=n_trials, min_n=MIN_TRIALS)
         if verdict.status != NOT_COMPARABLE and mask.sum() < MIN_UNITS:
             verdict = Verdict(NOT_COMPARABLE, f"{int(mask.sum())} duplets, {MIN_UNITS} needed")
-        rows.append(Row(f"median success rate, {name} starts (Fig. 4a)", f"about {_pct(target)}",
-                        f"{_pct(med)}{_ci(lo, hi)}", scale, verdict, "posteval",
-                        "posteval.html#where-this-build-differs-and-why"))
-    # role ratios
-    rr = pe.role_ratio.values
-    n_succ = success.sum(axis=1)
+        out[f"median success rate, {name} starts (Fig. 4a)"] = (f"about {_pct(target)}", f"{_pct(med)}{_ci(lo, hi)}",
+                                                                verdict)
     med_a, lo_a, hi_a = bootstrap_median(rr[~sym])
-    v_a = band_verdict(med_a, lo_a, hi_a, (0.9, 1.0), n=int(np.median(n_succ[~sym])) if (~sym).any() else 0,
+    v_a = band_verdict(med_a, lo_a, hi_a, (0.9, 1.0), n=int(np.median(n_success[~sym])) if (~sym).any() else 0,
                        min_n=MIN_TRIALS, what="successes per duplet (median)")
-    rows.append(Row("median role ratio, asymmetric starts (Fig. 4b)",
-                    f"near {_pct(paper.value(P, 'role_ratio_asymmetric'))} (read: ≥ 90 %)",
-                    f"{_pct(med_a)}{_ci(lo_a, hi_a)}", scale, v_a, "posteval",
-                    "posteval.html#where-this-build-differs-and-why"))
-    typical = n_succ[sym][n_succ[sym] > 0]
+    out["median role ratio, asymmetric starts (Fig. 4b)"] = (
+        f"near {_pct(paper.value(P, 'role_ratio_asymmetric'))} (read: ≥ 90 %)", f"{_pct(med_a)}{_ci(lo_a, hi_a)}", v_a)
+    typical = n_success[sym][n_success[sym] > 0]
     n_typ = int(np.median(typical)) if len(typical) else 0
     coin_hi = fair_coin_ratio_high(n_typ)
     med_s, lo_s, hi_s = bootstrap_median(rr[sym])
     v_s = band_verdict(med_s, lo_s, hi_s, (0.5, coin_hi if _finite(coin_hi) else 0.5), n=n_typ, min_n=MIN_TRIALS,
                        what="successes per duplet (median)")
-    rows.append(Row("median role ratio, symmetric starts (Fig. 4b)",
-                    f"about {_pct(paper.value(P, 'role_ratio_symmetric'))}"
-                    + (f" (fair coin: up to {_pct(coin_hi)})" if _finite(coin_hi) else ""),
-                    f"{_pct(med_s)}{_ci(lo_s, hi_s)}", scale, v_s, "posteval",
-                    "posteval.html#where-this-build-differs-and-why"))
-    return rows
+    out["median role ratio, symmetric starts (Fig. 4b)"] = (
+        f"about {_pct(paper.value(P, 'role_ratio_symmetric'))}"
+        + (f" (fair coin: up to {_pct(coin_hi)})" if _finite(coin_hi) else ""), f"{_pct(med_s)}{_ci(lo_s, hi_s)}", v_s)
+    return out
 
 
-def noise_claims(ns) -> dict:
-    """The three claims of Fig. 5 from a noise sweep: {name: (verdict, numbers)}."""
+def posteval_rows(data_dir) -> list[Row]:
+    """The scorecard's rows shown in the chapter on this stage."""
+    pe = contracts.load_posteval(Path(data_dir) / "posteval.nc")
+    sym = pe.symmetric.values.astype(bool)
+    n = int(pe.sizes["trial"])
+    claims = posteval_claims(pe.success.values.astype(bool).sum(axis=1), n, pe.role_ratio.values, sym)
+    scale = f"{len(sym)} duplets × {n:,} trials"
+    # What decides the role is measured by the role map (chapter "What sets the role").
+    measured = {claim: ROLES_PAGE for claim in claims if "role ratio" in claim}
+    return [Row(claim, paper_value, build, scale, verdict, "posteval", "posteval.html#where-this-build-differs-and-why",
+                measured=measured.get(claim, "")) for claim, (paper_value, build, verdict) in claims.items()]
+
+
+ROLES_PAGE = "roles.html#who-grips-with-the-noise-off"
+
+
+def noise_claims(ns, n: int | None = None) -> dict:
+    """The three claims of Fig. 5 from a noise sweep: {name: (verdict, numbers)}.
+
+    ``ns`` holds mean_fitness and its interval per (condition, noise_scale);
+    ``n``, the trials behind each point, defaults to its ``trial`` dimension.
+    """
     levels = ns.noise_scale.values.astype(float)
-    n = int(ns.sizes["trial"])
+    n = int(ns.sizes["trial"]) if n is None else int(n)
     out = {}
     for cond in ("asymmetric", "symmetric+1"):
         r = ns.sel(condition=cond)
@@ -366,6 +383,19 @@ def noise_claims(ns) -> dict:
     return out
 
 
+NOISE_CLAIMS = {
+    "asymmetric": "Fig. 5: fitness of asymmetric starts does not depend on noise",
+    "symmetric+1": "Fig. 5: fitness of symmetric + 1° starts (at the asymmetric level) does not depend on noise",
+    "symmetric": "Fig. 5: symmetric starts need a noise factor over 10 % to match asymmetric ones",
+}
+RA_CLAIM = "successful trials go through a role-allocation phase"
+
+
+def ra_verdict(k: int, n: int) -> Verdict:
+    """"The great majority" of ``n`` successful trials (at least 75 %) went through a role-allocation phase."""
+    return rate_verdict(k, n, (0.75, 1.0), min_n=MIN_TRIALS)
+
+
 def noise_rows(data_dir) -> list[Row]:
     """The scorecard's rows shown in the chapter on this stage."""
     data, rows = Path(data_dir), []
@@ -373,10 +403,10 @@ def noise_rows(data_dir) -> list[Row]:
     claims = noise_claims(ns)
     n, L = int(ns.sizes["trial"]), int(ns.sizes["noise_scale"])
     scale = f"{L} noise levels × {n:,} trials"
-    for cond, label in (("asymmetric", "asymmetric starts"), ("symmetric+1", "symmetric + 1° starts (at the asymmetric level)")):
+    for cond in ("asymmetric", "symmetric+1"):
         v, info = claims[cond]
         build = (f"spread {info['spread']:.1f} (points ±{info['noise']:.1f})" if _finite(info["spread"]) else "n/a")
-        rows.append(Row(f"Fig. 5: fitness of {label} does not depend on noise", "flat",
+        rows.append(Row(NOISE_CLAIMS[cond], "flat",
                         build, scale, v, "noise", "noise.html#where-this-build-differs-and-why"
                         if cond == "symmetric+1" else ""))
     v, info = claims["symmetric"]
@@ -385,7 +415,7 @@ def noise_rows(data_dir) -> list[Row]:
         build = f"{t:g}" + (f" (between {below:g} and {t:g})" if _finite(below) else " (lowest level)")
     else:
         build = "never"
-    rows.append(Row("Fig. 5: symmetric starts need a noise factor over 10 % to match asymmetric ones",
+    rows.append(Row(NOISE_CLAIMS["symmetric"],
                     f"over {_pct(paper.value(paper.NOISE, 'symmetric_threshold'))}", build, scale, v, "noise",
                     "noise.html#where-this-build-differs-and-why"))
     return rows
@@ -400,9 +430,9 @@ def phase_rows(data_dir) -> list[Row]:
     skip = float(allg.ra_skip_fraction.sel(outcome="success"))
     k = int(round((1 - skip) * n)) if _finite(skip) and n else 0
     lo, hi = binomial_ci(k, n)
-    rows.append(Row("successful trials go through a role-allocation phase", "the great majority (read: ≥ 75 %)",
+    rows.append(Row(RA_CLAIM, "the great majority (read: ≥ 75 %)",
                     f"{k} of {n} ({_pct(k / n) if n else 'n/a'}){_ci(lo, hi)}", f"{n} successful trials",
-                    rate_verdict(k, n, (0.75, 1.0), min_n=MIN_TRIALS), "dynamics",
+                    ra_verdict(k, n), "dynamics",
                     "dynamics.html#where-this-build-differs-and-why"))
     return rows
 
@@ -452,8 +482,44 @@ def robot_test_rows(data_dir) -> list[Row]:
     return rows
 
 
+def run_verdicts(findings, per_controller) -> dict[str, list[Verdict]]:
+    """{claim: one verdict per run}: each run's best controller of the last generation read in ``run_findings.nc``.
+
+    ``per_controller`` is ``sbotlab.analyses.records.per_controller(findings)``;
+    the rules are the chosen controller's (``posteval_claims``, ``noise_claims``,
+    ``ra_verdict``).
+    """
+    last, pc = findings.isel(generation=-1), per_controller.isel(generation=-1)
+    sym = findings["symmetric"].values.astype(bool)
+    n = int(findings.attrs["trials_per_duplet"])
+    out: dict[str, list[Verdict]] = {}
+    for i in range(last.sizes["run"]):
+        verdicts = {claim: v for claim, (_, _, v) in
+                    posteval_claims(last.n_success.values[i], n, pc.role_ratio.values[i], sym).items()}
+        noise = noise_claims(last.isel(run=i), n=int(findings.attrs["noise_trials"]))
+        verdicts.update({NOISE_CLAIMS[cond]: v for cond, (v, _) in noise.items()})
+        verdicts[RA_CLAIM] = ra_verdict(int(last.ra_n_with_phase.values[i]), int(last.ra_n_success.values[i]))
+        for claim, v in verdicts.items():
+            out.setdefault(claim, []).append(v)
+    return out
+
+
+def across_runs_text(verdicts: list[Verdict]) -> str:
+    """'k of n' runs reproducing a claim with its interval, and how many could not be judged."""
+    judged = [v for v in verdicts if v.status != NOT_COMPARABLE]
+    k, n = sum(v.reproduced for v in judged), len(judged)
+    text = f"{k} of {n}{_ci(*binomial_ci(k, n))}" if n else "none judged"
+    if len(judged) < len(verdicts):
+        text += f" ({len(verdicts) - len(judged)} not comparable)"
+    return text
+
+
 def scorecard(data_dir) -> list[Row]:
-    """The headline claims of the paper, each judged from the datasets in ``data_dir`` (data/<scale>/)."""
+    """The headline claims of the paper, each judged from the datasets in ``data_dir`` (data/<scale>/).
+
+    Where ``run_findings.nc`` is there, each claim that one controller's
+    measurements decide also says for how many runs' best controllers it holds.
+    """
     data = Path(data_dir)
     rows: list[Row] = []
     rows += evolution_rows(data)
@@ -462,4 +528,12 @@ def scorecard(data_dir) -> list[Row]:
     rows += phase_rows(data)
     rows += robot_test_rows(data)
     rows += selection_rows(data)
+    if (data / "run_findings.nc").exists():
+        from .analyses.records import per_controller
+
+        rf = contracts.load_run_findings(data / "run_findings.nc")
+        per_run = run_verdicts(rf, per_controller(rf))
+        for row in rows:
+            if row.claim in per_run:
+                row.across_runs = across_runs_text(per_run[row.claim])
     return rows

@@ -140,20 +140,96 @@ def _schema() -> dict:
         return yaml.safe_load(fh)
 
 
-def check_section(section: str, values: dict) -> dict:
-    """Validate ``values`` against the schema of config section ``section`` (keys it lacks are not required)."""
+_TYPE_NAMES = {"integer": "an integer", "number": "a number", "boolean": "true or false", "string": "a string",
+               "array": "a list", "object": "a mapping", "null": "empty"}
+_BOUNDS = (("minimum", ">="), ("exclusiveMinimum", ">"), ("maximum", "<="), ("exclusiveMaximum", "<"))
+
+
+def allowed_values(schema: dict) -> str:
+    """What a schema allows, in words: 'an integer >= 0', 'one of racing, exhaustive', 'a list of 2 to 2 ...'."""
+    if "enum" in schema:
+        return "one of " + ", ".join(map(str, schema["enum"]))
+    kinds = schema.get("type", [])
+    words = " or ".join(_TYPE_NAMES.get(k, k) for k in ([kinds] if isinstance(kinds, str) else kinds)) or "a value"
+    bounds = [f"{op} {schema[key]:g}" for key, op in _BOUNDS if key in schema]
+    if bounds:
+        words += " " + " and ".join(bounds)
+    if "minItems" in schema or "maxItems" in schema:
+        words += f" of {schema.get('minItems', 0)} to {schema.get('maxItems', 'any number of')} items"
+    if isinstance(schema.get("items"), dict):
+        words += f", each {allowed_values(schema['items'])}"
+    if "description" in schema and schema.get("type") in ("integer", "number"):
+        words += f" ({schema['description']})"
+    return words
+
+
+def _brief(value, limit=60) -> str:
+    text = json.dumps(value, default=str) if not isinstance(value, float) or math.isfinite(value) else str(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _schema_problem(error, where: str) -> str:
+    """One line for one schema error: the key, the value and the rule it breaks (never the whole instance)."""
+    key = where
+    for part in error.path:
+        key += f"[{part}]" if isinstance(part, int) else f".{part}" if key else str(part)
+    key = key or "the config"
+    if error.validator == "additionalProperties" and isinstance(error.instance, dict):
+        known = sorted(error.schema.get("properties", {}))
+        extra = sorted(set(error.instance) - set(known))
+        return f"{key}: unknown key(s) {', '.join(map(str, extra))}" + (f" (keys: {', '.join(known)})" if known else "")
+    if error.validator == "required":
+        return f"{key}: {error.message.split(' is a ')[0]} is missing"
+    if error.validator in ("type", "enum", "minimum", "maximum", "exclusiveMinimum", "exclusiveMaximum",
+                           "minItems", "maxItems"):
+        return f"{key} = {_brief(error.instance)}: must be {allowed_values(error.schema)}"
+    return f"{key} = {_brief(error.instance)}: {error.message if len(error.message) < 120 else error.validator}"
+
+
+def schema_problems(values, schema: dict, where: str = "") -> list[str]:
+    """A line per schema error and per non-finite number of ``values`` (the schema's ``$defs`` are resolved)."""
     import jsonschema
 
-    schema = _schema()
-    sub = dict(schema["properties"][section])
+    errors = sorted(jsonschema.Draft202012Validator(schema).iter_errors(values), key=lambda e: list(map(str, e.path)))
+    # One line per key and rule: a list's first bad item stands for the others (never a line per item).
+    first = {}
+    for e in errors:
+        first.setdefault((tuple(p for p in e.path if not isinstance(p, int)), e.validator), e)
+    problems = [_schema_problem(e, where) for e in first.values()]
+    prefix = f"{where}." if where else ""
+    non_finite = [f"{prefix}{p}" for p in _non_finite(values)]
+    return problems + [f"{key} must be a finite number" for key in non_finite
+                       if not any(line.startswith(f"{key} ") for line in problems)]
+
+
+def _sub_schema(part: dict) -> dict:
+    return {**part, "$defs": _schema().get("$defs", {})}
+
+
+def validate(config: dict) -> dict:
+    """Check a resolved config against the workflow schema; ConfigError with a line per problem."""
+    problems = schema_problems(config, _schema())
+    if problems:
+        raise ConfigError("invalid config: " + "; ".join(problems))
+    return config
+
+
+def check_section(section: str, values: dict) -> dict:
+    """Validate ``values`` against the schema of config section ``section`` (keys it lacks are not required)."""
+    sub = _sub_schema(_schema()["properties"][section])
     sub.pop("required", None)
-    sub["$defs"] = schema.get("$defs", {})
-    errors = sorted(jsonschema.Draft202012Validator(sub).iter_errors(values), key=lambda e: list(e.path))
-    problems = [f"{section}.{'.'.join(map(str, e.path))}: {e.message}" for e in errors]
-    problems += [f"{section}.{p} must be a finite number" for p in _non_finite(values)]
+    problems = schema_problems(values, sub, section)
     if problems:
         raise ConfigError("; ".join(problems))
     return values
+
+
+def check_world(overrides: dict) -> dict:
+    """Validate WorldParams overrides (``--world``, a variant's ``world``) against the schema's ``$defs.world``."""
+    problems = schema_problems(overrides, _sub_schema(_schema()["$defs"]["world"]), "world")
+    if problems:
+        raise ConfigError("; ".join(problems))
+    return overrides
 
 
 def checkpoint_tag(evolution: dict) -> str:

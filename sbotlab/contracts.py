@@ -77,6 +77,8 @@ _ATTR_DEFAULTS = {"int": 0, "float": 0.0, "str": "", "ints": np.zeros(1, np.int6
 
 # What io.write_dataset adds to every dataset (io.provenance); ``seed`` only when the writer gives one.
 PROVENANCE = {"sbotlab_version": "str", "git_commit": "str", "created": "str", "config": "str"}
+# io.provenance's record of the process: its command line (sbotlab's CLI) and ``--world`` (when not the default).
+OPTIONAL_PROVENANCE = {"command": "str", "world": "str"}
 
 
 @dataclass(frozen=True)
@@ -91,6 +93,7 @@ class Contract:
     data_vars: Mapping[str, Var]
     attrs: Mapping[str, str] = field(default_factory=dict)  # name -> kind (ATTR_KINDS), besides PROVENANCE
     optional_attrs: Mapping[str, str] = field(default_factory=dict)
+    finite: tuple[str, ...] = ()  # variables whose every value must be a finite number (genotypes, fitness)
 
     def __post_init__(self):
         for name, kind in {**self.attrs, **self.optional_attrs}.items():
@@ -106,7 +109,7 @@ class Contract:
 
     @property
     def all_attrs(self) -> dict[str, str]:
-        return {**PROVENANCE, **self.attrs, **self.optional_attrs}
+        return {**PROVENANCE, **OPTIONAL_PROVENANCE, **self.attrs, **self.optional_attrs}
 
     def problems(self, ds: xr.Dataset) -> list[str]:
         """What in ``ds`` breaks the contract (empty: it meets it)."""
@@ -133,6 +136,8 @@ class Contract:
                 found.append(f"attribute {name!r} is not in the contract")
             elif not ATTR_KINDS[kinds[name]](value):
                 found.append(f"attribute {name!r} = {value!r} is not of kind {kinds[name]}")
+        if not found:
+            found += [p for name in self.finite if name in ds.variables for p in _non_finite(ds, name)]
         return found
 
     def validate(self, ds: xr.Dataset, source="dataset") -> xr.Dataset:
@@ -200,6 +205,19 @@ class Contract:
         filled["config"] = "{}"
         ds = xr.Dataset(included(self.data_vars), coords=included(self.coords), attrs={**filled, **(attrs or {})})
         return self.validate(ds, f"dataset built from the {self.name} contract")
+
+
+def _non_finite(ds: xr.Dataset, name: str) -> list[str]:
+    """Where variable ``name`` first holds NaN or inf, by coordinate ('run 3, generation 5'); [] if nowhere."""
+    values = np.asarray(ds[name].values, dtype=np.float64)
+    bad = np.argwhere(~np.isfinite(values))
+    if not len(bad):
+        return []
+    at = [f"{dim} {ds[dim].values[i] if dim in ds.coords else i}" for dim, i in zip(ds[name].dims, bad[0])
+          if dim != "gene"]
+    if "run" not in ds[name].dims and "seed" in ds.attrs:
+        at.insert(0, f"run {ds.attrs['seed']}")
+    return [f"{name} holds {len(bad)} non-finite value(s) (NaN or inf), the first at {', '.join(at) or 'its only element'}"]
 
 
 def _var_problems(name, variable, spec: Var) -> list[str]:
@@ -313,6 +331,7 @@ RUN = Contract(
                "final_population": var("individual gene", "float32", "1"),
                "final_fitness": var("individual", "float64", "1")},
     attrs={"reached_F100": "int", "first_generation_F100": "int", "evolution_config": "str", "seed": "int"},
+    finite=("best_fitness", "mean_fitness", "min_fitness", "best_genotype", "final_population", "final_fitness"),
 )
 
 CHECKPOINT = Contract(
@@ -326,6 +345,8 @@ CHECKPOINT = Contract(
                "final_population": var("individual gene", "float32", optional=True),
                "final_fitness": var("individual", "float64", optional=True)},
     attrs={"next_generation": "int", "evolution_config": "str", "seed": "int"},
+    finite=("best_fitness", "mean_fitness", "min_fitness", "best_genotype", "population", "final_population",
+            "final_fitness"),
 )
 
 EVOLUTION = Contract(
@@ -336,6 +357,7 @@ EVOLUTION = Contract(
                "first_generation_F100": var("run", "int32", "1"),
                "max_fitness": var("run", "float64", "1")},
     attrs={"runs": "str"},
+    finite=("best_fitness", "mean_fitness", "min_fitness", "best_genotype", "max_fitness"),
 )
 
 SELECTION_CHUNK = Contract(
@@ -519,6 +541,43 @@ PHASES = Contract(
            "noise_scale": "float", **_SELECTION_INFO_ATTRS, "seed": "int"},
 )
 
+_RUN_GEN = "run generation"
+RUN_FINDINGS = Contract(
+    "run_findings", "run_findings.nc",
+    "every run's best genotype at several generations, post-evaluated, swept and traced (sbotlab run-findings)",
+    coords={"run": var("run", "int64"), "generation": var("generation", "int64"), "gene": var("gene", "int64"),
+            **_DUPLET_COORDS, "condition": var("condition", TEXT), "noise_scale": var("noise_scale", "float64")},
+    data_vars={"evolution_best_fitness": var(_RUN_GEN, "float64"),
+               "genotype": var(_RUN_GEN + " gene", "float32"),
+               "n_success": var(_RUN_GEN + " duplet", "int32"),
+               "n_l_gripper": var(_RUN_GEN + " duplet", "int32"),
+               "mean_fitness": var(_RUN_GEN + " condition noise_scale", "float64"),
+               "fitness_ci_low": var(_RUN_GEN + " condition noise_scale", "float64"),
+               "fitness_ci_high": var(_RUN_GEN + " condition noise_scale", "float64"),
+               "success_rate": var(_RUN_GEN + " condition noise_scale", "float64"),
+               "ra_n_success": var(_RUN_GEN, "int32"),
+               "ra_n_with_phase": var(_RUN_GEN, "int32")},
+    attrs={**_TRIAL_ATTRS, "stride": "int", "noise_trials": "int", "ra_trials": "int"},
+)
+
+_CTRL_DUPLET = "controller duplet"
+ROLE_MAP = Contract(
+    "role_map", "role_map.nc", "who grips over a grid of start conditions, noise off and on (sbotlab role-map)",
+    coords={"controller": var("controller", TEXT), "run": var("controller", "int64"),
+            "generation": var("controller", "int64"), **_DUPLET_COORDS,
+            "distance": var("distance", "float64", "cm"), "offset_l": var("offset_l", "float64", "degree"),
+            "offset_r": var("offset_r", "float64", "degree"), "start": var("start", "int64"),
+            "repeat": var("repeat", "int64")},
+    data_vars={**{name: var(_CTRL_DUPLET, "float64") for name in (
+                   "zero_noise_role_ratio", "grip_share", "changes_along_distance", "changes_along_offset_l",
+                   "changes_along_offset_r", "distance_share", "offset_share", "offset_follow_share", "noise_share",
+                   "noise_role_ratio")},
+               "gripper": var(_CTRL_DUPLET + " distance offset_l offset_r", "int8"),
+               "fixed_start_gripper": var(_CTRL_DUPLET + " start", "int8"),
+               "noisy_gripper": var(_CTRL_DUPLET + " start repeat", "int8")},
+    attrs={"theta_n": "int", "seed": "int", "max_collisions": "int", "offset_limit_deg": "float"},
+)
+
 POOL_ROLES = Contract(
     "pool_roles", "pool_roles.nc", "the top selection pool members post-evaluated (sbotlab pool-roles)",
     coords={"rank": var("rank", "int64")},
@@ -545,7 +604,7 @@ VARIANTS_SUMMARY = Contract(
     "variants_summary", "variants_summary.nc", "the sensitivity study's rows, one per variant (sbotlab variants-summary)",
     coords={"variant": var("variant", TEXT), "description": var("variant", TEXT),
             "noise_scale": var("noise_scale", "float64"), "component": var("component", TEXT),
-            "rank": var("rank", "int64")},
+            "rank": var("rank", "int64"), "run_index": var("run_index", "int64")},
     data_vars={**_per_variant("int64", "runs", "generations", "runs_F100", "first_F100"),
                **_per_variant("float64", "best_F", *(f"{q}_{c}{end}" for c in ("asym", "sym")
                                                    for q in ("success", "role_ratio") for end in ("", "_low", "_high")),
@@ -558,8 +617,12 @@ VARIANTS_SUMMARY = Contract(
                "asym_success": var("variant noise_scale", "float64"),
                "breakdown_success": var("variant component noise_scale", "float64"),
                "pool_rr_asym": var("variant rank", "float64"),
-               "pool_tied": var("variant rank", "bool")},
-    attrs={"ratio_of_asymmetric": "float"},
+               "pool_tied": var("variant rank", "bool"),
+               # each run's best controller of its last generation read (run_findings.nc)
+               **_per_variant("int64", "runs_read", "runs_both", "runs_rr_asym_high", "runs_sym_success_high"),
+               **{f"run_{q}": var("variant run_index", "float64")
+                  for q in ("success_asym", "success_sym", "role_ratio_asym", "role_ratio_sym")}},
+    attrs={"ratio_of_asymmetric": "float", "does_both": "float"},
 )
 
 _TRIAL = "condition duplet trial"
@@ -653,7 +716,7 @@ SCALABILITY = Contract(
 
 CONTRACTS: dict[str, Contract] = {c.name: c for c in (
     RUN, CHECKPOINT, EVOLUTION, SELECTION_CHUNK, RACE_SAMPLE, SELECTION, POSTEVAL, SNAPSHOTS, NOISE_SWEEP, NOISE_BREAKDOWN,
-    TRACES, PHASES, POOL_ROLES, VARIANTS_SUMMARY, ROBOT_TESTS, SCALABILITY,
+    TRACES, PHASES, POOL_ROLES, RUN_FINDINGS, ROLE_MAP, VARIANTS_SUMMARY, ROBOT_TESTS, SCALABILITY,
 )}
 
 
@@ -706,6 +769,8 @@ load_noise_breakdown = NOISE_BREAKDOWN.load
 load_traces = TRACES.load
 load_phases = PHASES.load
 load_pool_roles = POOL_ROLES.load
+load_run_findings = RUN_FINDINGS.load
+load_role_map = ROLE_MAP.load
 load_variants_summary = VARIANTS_SUMMARY.load
 load_robot_tests = ROBOT_TESTS.load
 load_scalability = SCALABILITY.load

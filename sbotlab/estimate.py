@@ -75,7 +75,10 @@ chapter.show_figure(fig, "a sample figure")
 # Rules whose jobs run the engine, figure rules, and chapters; any other rule is a data job.
 # A variant's rule (variant_<rule>) is costed as <rule>.
 ENGINE_RULES = ("evolve", "evolve_runs", "select_chunk", "race_sample", "posteval", "noise_sweep", "noise_breakdown", "phases",
-                "traces", "snapshots", "pool_roles", "robot_tests", "scalability", "book_engine_speed")
+                "traces", "snapshots", "pool_roles", "run_findings", "role_map", "robot_tests", "scalability",
+                "book_engine_speed")
+# A recorded trial (every step's state kept) costs about this many evaluated ones.
+RECORDED_TRIAL_COST = 10
 # Rules whose trials all run to the robot-test protocol's time cap (frozen once they end).
 TIME_CAP_RULES = ("robot_tests", "scalability")
 FIGURE_RULES = ("figure", "animation")  # workflow/rules/figures.smk: one job per figure ID
@@ -137,6 +140,17 @@ def job_trials(rule: str, config: dict, pooled_runs: int, racing_fraction: float
         return int(ev["runs"]) * job_trials("evolve", config, pooled_runs, racing_fraction)
     if rule == "pool_roles":  # the top pool members, each on the post-evaluation's trials
         return int(config["pool_roles"]["top"]) * job_trials("posteval", config, pooled_runs, racing_fraction)
+    if rule == "run_findings":  # per run and generation read: its post-evaluation, short noise sweep and traces
+        rf = config["run_findings"]
+        per_controller = (_pairs(int(pe["theta_n"])) * int(rf["trials_per_duplet"])
+                          + 3 * len(rf["noise_levels"]) * int(rf["noise_trials"])
+                          + RECORDED_TRIAL_COST * int(rf["ra_trials"]))
+        return int(ev["runs"]) * (int(ev["generations"]) // int(rf["stride"]) + 1) * per_controller
+    if rule == "role_map":  # the chosen and each run's controller: the grid and the noise test
+        rm = config["role_map"]
+        per_controller = _pairs(int(pe["theta_n"])) * (int(rm["distance_steps"]) * int(rm["offset_steps"]) ** 2
+                                                       + int(rm["noise_starts"]) * (1 + int(rm["noise_repeats"])))
+        return (int(ev["runs"]) + 1) * per_controller
     if rule == "select_chunk":
         n = _pairs(int(sel["theta_n"])) * int(sel["trials_per_duplet"])
         fraction = racing_fraction if sel.get("method", "exhaustive") == "racing" else 1.0
@@ -269,7 +283,8 @@ def racing_fraction_from_dataset(ds) -> float | None:
 # the evolution's own record, the chosen controller's post-evaluation (it and the selection pool's
 # members are late generations' best genotypes, on Theta_8), the noise sweep, the phase trials.
 MEASURED_LENGTH = {"evolve": "evolution", "evolve_runs": "evolution", "select_chunk": "controller", "race_sample": "controller",
-                   "posteval": "controller", "pool_roles": "controller", "noise_sweep": "noise",
+                   "posteval": "controller", "pool_roles": "controller", "run_findings": "controller",
+                   "noise_sweep": "noise",
                    "noise_breakdown": "noise", "phases": "phases"}
 
 

@@ -9,6 +9,7 @@ bitwise equal to the same row in any other batch.
 """
 from __future__ import annotations
 
+import json
 from functools import partial
 from typing import NamedTuple, Sequence
 
@@ -19,7 +20,8 @@ from . import _jaxsetup  # noqa: F401
 import jax
 import jax.numpy as jnp
 
-from . import ctrnn, fitness, orientations, world
+from . import config as workflow_config
+from . import ctrnn, fitness, io, orientations, world
 from .seeds import is_seed
 
 PAD_MULTIPLE = 64
@@ -135,13 +137,23 @@ _WORLD_DEFAULTS: dict = {}
 
 
 def use_world(overrides) -> dict:
-    """Make ``overrides`` (WorldParams fields) the base of every evaluation in this process."""
+    """Make ``overrides`` (WorldParams fields) the base of every evaluation in this process.
+
+    They are checked by the workflow schema's ``world`` (the one declaration of
+    each field's type and range, shared with the variants' ``world``): a
+    ConfigError (a ValueError) names the key and the values it allows.  Every
+    dataset this process writes then records them (``world`` attribute).
+    """
     overrides = dict(overrides or {})
     if "noise_scale" in overrides:
         raise ValueError("noise_scale is set by each stage; it cannot be a world override")
-    world_params(**overrides)  # names unknown fields
+    workflow_config.check_world(overrides)
+    defaults = world.WorldParams()
+    overrides = {k: type(getattr(defaults, k))(v) for k, v in overrides.items()}  # JSON's 32.0 is an int field's 32
+    world_params(**overrides)
     _WORLD_DEFAULTS.clear()
     _WORLD_DEFAULTS.update(overrides)
+    io.set_process_provenance(world=json.dumps(overrides, sort_keys=True) if overrides else None)
     return dict(_WORLD_DEFAULTS)
 
 
@@ -246,8 +258,8 @@ RESULT_FIELDS = ("d_rr", "n_collisions", "n_contacts", "gripper", "end_step", "g
 # out, gathering its weights, the loop's start; 4,096 rows), which 50 steps spread thinner than
 # 25 did: 10-20 % less CPU time per needed trial-step on the evolution's batch (100 x 40, random
 # or evolved genotypes) and 0-7 % on a selection batch (10 x 720, with refills), measured in one
-# process, alternating (README, Measured performance); 100 was slower on the selection batch
-# (finished rows wait longer for their refill).
+# process, alternating (docs/measurements/2026-12-performance-history.md); 100 was slower on the
+# selection batch (finished rows wait longer for their refill).
 SEGMENT_STEPS = 50
 # Rows per block, a multiple of PAD_MULTIPLE.  128 measured about 8 % faster
 # than 256 on the engine benchmark (the network alone: 52 against 61 ns per

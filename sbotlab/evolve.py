@@ -162,7 +162,9 @@ def load_checkpoint(cfg: RunConfig, path: Path):
     try:
         ds = contracts.load_checkpoint(path)
     except contracts.ContractError as exc:
-        raise CheckpointError(f"{exc}: not a checkpoint of sbotlab evolve; delete it to start afresh") from exc
+        raise CheckpointError(f"{exc}: not a usable checkpoint of sbotlab evolve; delete it to start afresh") from exc
+    except io.DatasetError as exc:  # truncated or otherwise unreadable, e.g. by a full disk under an old version
+        raise CheckpointError(f"{exc}; delete the checkpoint to start this run afresh") from exc
     try:
         saved = json.loads(ds.attrs["evolution_config"])
     except json.JSONDecodeError as exc:
@@ -304,10 +306,6 @@ def evolve_runs(cfgs, outs, checkpoints=None, log=None, workflow_config=None, pr
     generations = cfgs[0].generations
     runs = []
     for cfg, out, checkpoint in zip(cfgs, outs, checkpoints):
-        # Temporaries a killed earlier attempt of this run left behind (io.atomic_path names them .NAME.*.tmp).
-        for path in (out, checkpoint):
-            for stale in path.parent.glob(f".{path.name}.*.tmp"):
-                stale.unlink(missing_ok=True)
         loaded = load_checkpoint(cfg, checkpoint)
         if loaded:
             log(f"resuming seed {cfg.seed} from {checkpoint} at generation {loaded[0].generation}")

@@ -19,7 +19,7 @@ then ``config``: the resolved workflow config (``--workflow-config``), else
 the one stored in the first dataset.  Functions are named ``"module:function"``
 and imported only when a figure is drawn, so reading the table (as the
 Snakefile does) imports no plotting library.  To add a figure: write the
-function, add one row here and one to the README's figure map
+function, add one row here and one to the figure map in docs/figures.md
 (``tests/test_figures.py`` checks that the two agree); the workflow's rules
 ``figure`` and ``animation`` (``workflow/rules/figures.smk``) pick it up.
 
@@ -110,6 +110,10 @@ FIGURES: dict[str, FigureSpec] = {
                                              "N robots forming a structure, animated"),
     "sbotlab-scalability-failure": _figure(_P + "scalability:animate_failure", [contracts.SCALABILITY],
                                            "N robots not forming one structure, animated"),
+    "sbotlab-role-map": _figure(_P + "roles:plot_role_map", [contracts.ROLE_MAP],
+                                "who grips over the start distance with noise off, and what decides the role"),
+    "sbotlab-run-findings": _figure(_P + "roles:plot_run_findings", [contracts.RUN_FINDINGS],
+                                    "every run's best controller: symmetric success x asymmetric role ratio"),
     "sbotlab-variants-noise": _figure(_P + "variants:plot_noise_curves", [contracts.VARIANTS_SUMMARY],
                                       "symmetric success against noise, one line per reconstruction variant"),
 }

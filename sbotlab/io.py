@@ -1,8 +1,10 @@
 """Dataset I/O: atomic netCDF writes with provenance, and loud reads."""
 from __future__ import annotations
 
+import glob
 import json
 import os
+import socket
 import subprocess
 import tempfile
 from datetime import datetime, timezone
@@ -31,6 +33,22 @@ def git_commit(cwd: str | os.PathLike | None = None) -> str:
     return commit + ("-dirty" if dirty else "")
 
 
+# What this process was started with, recorded in every dataset it writes:
+# ``command`` (the command line, set by ``sbotlab.cli``) and ``world`` (the
+# ``--world`` overrides, set by ``sbotlab.evaluate.use_world``; absent for
+# the default world, so default datasets keep their digests).
+_PROCESS_PROVENANCE: dict[str, str] = {}
+
+
+def set_process_provenance(**attrs) -> None:
+    """Record (a str) or forget (None) attributes that every dataset this process writes carries."""
+    for name, value in attrs.items():
+        if value is None:
+            _PROCESS_PROVENANCE.pop(name, None)
+        else:
+            _PROCESS_PROVENANCE[name] = str(value)
+
+
 def provenance(config=None, seed=None) -> dict:
     """Attributes every sbotlab dataset carries."""
     attrs = {
@@ -38,19 +56,53 @@ def provenance(config=None, seed=None) -> dict:
         "git_commit": git_commit(),
         "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "config": json.dumps(config if config is not None else {}, sort_keys=True, default=str),
+        **_PROCESS_PROVENANCE,
     }
     if seed is not None:
         attrs["seed"] = int(seed)
     return attrs
 
 
-def atomic_path(path: str | os.PathLike):
-    """A temporary path in the same folder, to be renamed onto ``path`` when complete."""
+class WriteError(OSError):
+    """An output that could not be written (no space, no permission, a vanished folder).
+
+    Its message names the final output, never the temporary file, and the
+    reason; nothing is left under either name.
+    """
+
+
+def _writer_tag() -> str:
+    # Who writes a temporary file, in its name: a later writer removes it only once that process is gone.
+    return f"{os.getpid()}@{socket.gethostname()}"
+
+
+def _is_stale(tmp: Path, final: Path) -> bool:
+    """True if temporary file ``tmp`` of ``final`` was left by a process of this machine that is gone."""
+    middle = tmp.name[len(final.name) + 2:-len(".tmp")]  # .NAME.<pid>@<host>.<random>.tmp
+    writer, _, _ = middle.rpartition(".")
+    pid, at, host = writer.partition("@")
+    if not at or not pid.isdigit():
+        return True  # an older sbotlab's name, without its writer: no process of this version holds it
+    if host != socket.gethostname():
+        return False  # a job on another node of a shared file system may still be writing it
+    try:
+        os.kill(int(pid), 0)
+    except ProcessLookupError:
+        return True
+    except PermissionError:
+        return False
+    return False
+
+
+def remove_stale_temporaries(path) -> list[Path]:
+    """Remove the temporary files of ``path`` that writers killed earlier left behind; the paths removed."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    return Path(tmp)
+    removed = []
+    for tmp in path.parent.glob(f".{glob.escape(path.name)}.*.tmp"):
+        if _is_stale(tmp, path):
+            tmp.unlink(missing_ok=True)
+            removed.append(tmp)
+    return removed
 
 
 def _default_mode() -> int:
@@ -59,20 +111,48 @@ def _default_mode() -> int:
     return 0o666 & ~umask
 
 
-def commit_atomic(tmp: Path, path: str | os.PathLike) -> None:
-    """fsync ``tmp``, give it normal permissions (mkstemp makes it owner-only), rename it onto ``path``."""
-    with open(tmp, "rb") as fh:
-        os.fsync(fh.fileno())
-    os.chmod(tmp, _default_mode())
-    os.replace(tmp, path)
+def write_bytes_atomic(data, path, before_commit=None) -> Path:
+    """Write ``data`` to ``path`` atomically: a temporary file in the same folder, fsynced, then renamed.
+
+    Any failure (no space, no permission, the folder gone) is a WriteError
+    naming ``path`` and the reason; the temporary file is removed and an
+    earlier ``path`` stays as it was.  ``before_commit(tmp)`` runs just before
+    the rename (a test hook).
+    """
+    path = Path(path)
+    tmp = None
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        remove_stale_temporaries(path)
+        fd, name = tempfile.mkstemp(prefix=f".{path.name}.{_writer_tag()}.", suffix=".tmp", dir=path.parent)
+        tmp = Path(name)
+        try:
+            view = memoryview(data).cast("B")
+            while view:
+                view = view[os.write(fd, view):]
+            os.fsync(fd)
+            os.fchmod(fd, _default_mode())  # mkstemp makes it owner-only
+        finally:
+            os.close(fd)
+        if before_commit is not None:
+            before_commit(tmp)
+        os.replace(tmp, path)
+        tmp = None
+    except OSError as exc:
+        raise WriteError(exc.errno, f"cannot write {path}: {exc.strerror or exc}") from exc
+    finally:
+        if tmp is not None:
+            tmp.unlink(missing_ok=True)
+    return path
 
 
 def write_dataset(ds: xr.Dataset, path, config=None, seed=None, extra_attrs=None, before_commit=None,
                   contract=None) -> Path:
     """Write ``ds`` to ``path`` as netCDF (h5netcdf) atomically, adding provenance attributes.
 
-    Nothing is ever left half-written under ``path``: the data goes to a
-    temporary file in the same folder, which is renamed when complete.  With
+    Nothing is ever left half-written under ``path``: the dataset is
+    serialised in memory (HDF5 then never meets a full disk, which it does
+    not survive) and the bytes are written by :func:`write_bytes_atomic`.  With
     a ``contract`` (``sbotlab.contracts``) the dataset, provenance included,
     is checked first: one that breaks it raises ContractError and no file is
     written.
@@ -84,28 +164,7 @@ def write_dataset(ds: xr.Dataset, path, config=None, seed=None, extra_attrs=None
         ds.attrs.update(extra_attrs)
     if contract is not None:
         contract.validate(ds, f"the dataset to be written to {path}")
-    tmp = atomic_path(path)
-    try:
-        ds.to_netcdf(tmp, engine=ENGINE)
-        if before_commit is not None:
-            before_commit(tmp)
-        commit_atomic(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
-
-
-def write_bytes_atomic(data: bytes, path) -> Path:
-    path = Path(path)
-    tmp = atomic_path(path)
-    try:
-        tmp.write_bytes(data)
-        commit_atomic(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
+    return write_bytes_atomic(ds.to_netcdf(engine=ENGINE), path, before_commit=before_commit)
 
 
 class DatasetError(ValueError):
@@ -142,6 +201,7 @@ def dataset_config(ds: xr.Dataset) -> dict:
 # computation took on which machine.  The one list the digest leaves out.
 VOLATILE_ATTRS = (
     "created", "git_commit", "sbotlab_version",  # provenance()
+    "command",  # provenance(): the command line names this run's paths
     "machine", "eval_seconds", "seconds_per_member", "seconds_per_trial",  # selection timing
     "paper_scale_estimate_core_hours",
 )

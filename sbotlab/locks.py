@@ -60,6 +60,10 @@ def clear_stale_lock(workdir=".", log=print) -> bool:
     if not locks or not owner_path.exists():
         return False
     try:
+        # Snakemake makes its lock a moment before ``onstart`` records the owner: a lock newer than the
+        # record belongs to a run whose owner is not recorded yet, not to the (gone) owner of the record.
+        if max(lock.stat().st_mtime_ns for lock in locks) > owner_path.stat().st_mtime_ns:
+            return False
         owner = json.loads(owner_path.read_text())
         host, pid, start = owner["host"], int(owner["pid"]), owner.get("start")
     except (OSError, ValueError, KeyError, TypeError):

@@ -193,6 +193,31 @@ class PoolRolesConfig(_Stage):
 
 
 @dataclass(frozen=True)
+class RunFindingsConfig(_Stage):
+    """Section ``run_findings``: the findings of section 6.2 on every run's best genotype at several generations."""
+
+    SECTION: ClassVar[str] = "run_findings"
+    stride: int = knob("every stride-th generation of each run (and its last) is read")
+    trials_per_duplet: int = knob("post-evaluation trials per duplet of each controller")
+    noise_levels: tuple[float, ...] = knob("noise factors of each controller's short noise sweep")
+    noise_trials: int = knob("trials per condition and level of the short noise sweep")
+    ra_trials: int = knob("recorded trials per controller for the role-allocation phase, half symmetric")
+    seed: int = knob("seed of the controllers' post-evaluation, noise-sweep and recorded trials")
+
+
+@dataclass(frozen=True)
+class RoleMapConfig(_Stage):
+    """Section ``role_map``: who grips over a grid of start conditions with every noise term off."""
+
+    SECTION: ClassVar[str] = "role_map"
+    distance_steps: int = knob("start distances on the grid, 25 to 30 cm inclusive")
+    offset_steps: int = knob("orientation offsets of each robot on the grid, -5 to 5 degrees inclusive")
+    noise_starts: int = knob("fixed starts per duplet for the noise test")
+    noise_repeats: int = knob("noisy trials per fixed start")
+    seed: int = knob("seed of the grid's and the noise test's trials")
+
+
+@dataclass(frozen=True)
 class NoiseConfig(_Stage):
     """Section ``noise``: the noise sweep of Fig. 5 and its breakdown."""
 

@@ -35,6 +35,7 @@ EXPECTED_FIGURES = {
     "evolution": 1,  # fitness curves
     "selection": 1,  # the pool
     "posteval": 3,  # Fig. 4a, Fig. 4b, heat maps
+    "roles": 2,  # every run's best controller by generation, the role map
     "trial": 2,  # Fig. 3 snapshots, the GIF
     "noise": 1,  # Fig. 5
     "dynamics": 4,  # durations, example, activations, symmetry
@@ -140,6 +141,19 @@ def test_scorecard_table_links_chapters_and_states_unknown_reasons():
     assert 'class="sbotlab-verdict not-reproduced"' in html and "reason: unknown" in html
     assert 'href="posteval.html#where-this-build-differs-and-why"' in html
     assert html.count("reason: unknown") == 1  # only the row that is not reproduced
+    assert "across runs" not in html  # no row reads the runs: no empty column
+
+
+def test_scorecard_table_shows_the_runs_and_a_measured_mechanism():
+    from sbotlab import compare
+
+    row = compare.Row("median role ratio, asymmetric starts (Fig. 4b)", "near 100 %", "60 %", "36 duplets",
+                      compare.Verdict(compare.NOT_REPRODUCED), "posteval", "posteval.html#where",
+                      across_runs="1 of 2 [1 %, 99 %]", measured=compare.ROLES_PAGE)
+    html = chapter.ScorecardTable([row])._repr_html_()
+    assert "<td>1 of 2 [1 %, 99 %]</td>" in html and "across runs" in html
+    assert f'href="{compare.ROLES_PAGE}"' in html and "reason: unknown" not in html
+    assert "1 of 2 [1 %, 99 %]" in chapter.ScorecardTable([row]).to_markdown()
 
 
 def test_dataset_digest_ignores_provenance_time_but_not_data(tmp_path):

@@ -30,8 +30,8 @@ def test_the_commands_are_the_documented_ones():
     assert list(cli.COMMANDS) == [
         "demo", "evolve", "evolution-combine", "select-chunk", "select-merge", "race-sample", "posteval",
         "snapshots", "noise-sweep", "noise-breakdown", "traces", "phases",
-        "robot-tests", "scalability", "pool-roles", "variants-summary", "figure",
-        "book-execute", "book-build", "digest", "estimate",
+        "robot-tests", "scalability", "pool-roles", "run-findings", "role-map", "variants-summary", "figure",
+        "book-execute", "book-build", "digest", "check", "estimate",
     ]
 
 

@@ -288,3 +288,46 @@ def test_scorecard_reads_the_datasets_not_constants(tmp_path, scorecard_data):
     _write(ns, data / "noise_sweep.nc")
     v = _verdicts(data)
     assert v["Fig. 5: fitness of asymmetric starts does not depend on noise"] == NOT_REPRODUCED
+
+
+# ----------------------------------------------------------------- across runs (run_findings.nc)
+
+
+def _run_findings(asym_l_share=(1.0, 0.5), n=100):
+    """Two runs x two generations read; in the last, run i's asymmetric duplets grip with L in ``asym_l_share[i]``
+    of 95 successes per duplet; symmetric duplets split evenly; a paper-like noise sweep; 60 of 60 RA phases."""
+    sym = np.array([True] * 8 + [False] * 28)
+    n_success = np.full((2, 2, 36), 95, np.int32)
+    n_l = np.where(sym, 48, 0)[None, None, :].repeat(2, 0).repeat(2, 1).astype(np.int32)
+    for i, share in enumerate(asym_l_share):
+        n_l[i, -1, ~sym] = int(round(95 * share))
+    mean = np.array([[95.0] * 6, [5, 20, 60, 92, 95, 95], [94.0] * 6])
+    sweep = np.broadcast_to(mean, (2, 2, 3, 6))
+    return contracts.RUN_FINDINGS.build(
+        n_success=n_success, n_l_gripper=n_l, symmetric=sym, mean_fitness=sweep, fitness_ci_low=sweep - 2,
+        fitness_ci_high=sweep + 2, condition=["asymmetric", "symmetric", "symmetric+1"],
+        noise_scale=[0.0, 0.01, 0.03, 0.1, 0.3, 1.0], ra_n_success=np.full((2, 2), 60), ra_n_with_phase=np.full((2, 2), 60),
+        run=[1, 2], generation=[4_999, 9_999], sizes={"gene": 1},
+        attrs={"trials_per_duplet": n, "noise_trials": n})
+
+
+def test_scorecard_reads_every_run_s_best_controller(tmp_path, scorecard_data):
+    data = scorecard_data(tmp_path)
+    rows = {r.claim: r for r in compare.scorecard(data)}
+    assert all(r.across_runs == "" for r in rows.values()), "no run_findings.nc: no across-runs column"
+    _write(_run_findings(asym_l_share=(1.0, 0.5)), data / "run_findings.nc")
+    rows = {r.claim: r for r in compare.scorecard(data)}
+    role = rows["median role ratio, asymmetric starts (Fig. 4b)"].across_runs
+    assert role.startswith("1 of 2 ["), role  # run 1 sets roles by the start, run 2 flips a coin
+    assert rows["median success rate, symmetric starts (Fig. 4a)"].across_runs.startswith("2 of 2")
+    assert rows[compare.RA_CLAIM].across_runs.startswith("2 of 2")
+    assert rows["runs reaching F = 100"].across_runs == ""  # a count over runs, not a controller's finding
+    _write(_run_findings(asym_l_share=(1.0, 1.0)), data / "run_findings.nc")
+    role = {r.claim: r for r in compare.scorecard(data)}["median role ratio, asymmetric starts (Fig. 4b)"]
+    assert role.across_runs.startswith("2 of 2")
+
+
+def test_across_runs_counts_judged_runs_only():
+    v = [compare.Verdict(REPRODUCED), compare.Verdict(NOT_REPRODUCED), compare.Verdict(NOT_COMPARABLE, "few")]
+    assert compare.across_runs_text(v).startswith("1 of 2 [") and "(1 not comparable)" in compare.across_runs_text(v)
+    assert compare.across_runs_text(v[2:]) == "none judged (1 not comparable)"

@@ -169,9 +169,9 @@ def test_checkpoint_of_other_config_is_refused(tmp_path):
 @pytest.mark.parametrize(
     "args, message",
     [
-        (["--generations=-3"], "evolution.generations: -3 is less than the minimum of 1"),
-        (["--generations=0"], "evolution.generations: 0 is less than the minimum of 1"),
-        (["--theta-n=1000"], "evolution.theta_n: 1000 is greater than the maximum of 360"),
+        (["--generations=-3"], "evolution.generations = -3: must be an integer >= 1"),
+        (["--generations=0"], "evolution.generations = 0: must be an integer >= 1"),
+        (["--theta-n=1000"], "evolution.theta_n = 1000: must be an integer >= 1 and <= 360"),
         (["--mutation-sigma=inf"], "evolution.mutation_sigma must be a finite number"),
         (["--mutation-rate=2"], "mutation_rate"),
         (["--population=99"], "population"),

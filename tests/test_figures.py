@@ -1,5 +1,5 @@
-"""The figure table (sbotlab.figures.FIGURES): the plotting convention, the IDs as file names, the README's
-figure map, the ``sbotlab figure`` command, and the files the workflow writes."""
+"""The figure table (sbotlab.figures.FIGURES): the plotting convention, the IDs as file names, the figure
+map (docs/figures.md), the ``sbotlab figure`` command, and the files the workflow writes."""
 from __future__ import annotations
 
 import inspect
@@ -62,9 +62,9 @@ def test_ids_are_the_file_names():
         figures.spec("fig4")
 
 
-def _readme_map() -> list[list[str]]:
-    """The rows of the README's figure map, as lists of cells (backticks removed)."""
-    text = (REPO / "README.md").read_text()
+def _figure_map() -> list[list[str]]:
+    """The rows of the figure map in docs/figures.md, as lists of cells (backticks removed)."""
+    text = (REPO / "docs" / "figures.md").read_text()
     section = text.split("## Figure map", 1)[1].split("\n## ", 1)[0]
     lines = [ln for ln in section.splitlines() if ln.startswith("|")]
     header = [c.strip() for c in lines[0].strip("|").split("|")]
@@ -72,11 +72,11 @@ def _readme_map() -> list[list[str]]:
     return [[c.strip().replace("`", "") for c in ln.strip().strip("|").split("|")] for ln in lines[2:]]
 
 
-def test_readme_figure_map_is_the_table():
-    rows = _readme_map()
+def test_the_figure_map_is_the_table():
+    rows = _figure_map()
     mapped = {row[1]: row for row in rows if row[1] != "-"}
-    assert len(mapped) == len([r for r in rows if r[1] != "-"]), "an ID appears twice in the README's figure map"
-    assert list(mapped) == list(figures.FIGURES), "the README's figure map and sbotlab.figures.FIGURES differ"
+    assert len(mapped) == len([r for r in rows if r[1] != "-"]), "an ID appears twice in the figure map"
+    assert list(mapped) == list(figures.FIGURES), "the figure map and sbotlab.figures.FIGURES differ"
     for figure_id, (paper, _, dataset, analysis, plot, rule, output) in mapped.items():
         spec = figures.FIGURES[figure_id]
         assert paper == (spec.paper or "-"), figure_id
@@ -94,8 +94,8 @@ def test_readme_figure_map_is_the_table():
             assert callable(cli.resolve(f"{module}:{name}")), row
 
 
-def test_readme_covers_every_paper_figure_and_table():
-    papers = {p.strip() for row in _readme_map() for p in row[0].split(",")}
+def test_the_figure_map_covers_every_paper_figure_and_table():
+    papers = {p.strip() for row in _figure_map() for p in row[0].split(",")}
     assert {"Fig. 3", "Fig. 4a", "Fig. 4b", "Fig. 5", "Table 1"} <= papers
 
 

@@ -1,4 +1,4 @@
-"""The resume and reproducibility promises of the README, each with the command that once broke it.
+"""The resume and reproducibility promises of docs/reproducibility.md, each with the command that once broke it.
 
 Command-line cases run in seconds; the workflow cases (marked slow) run the
 test scale in copies of the end-to-end run's project.

@@ -195,7 +195,7 @@ def test_workflow_through_slurm(slurm_env, request, tmp_path_factory, capsys):
             f"SLURM job {jobid} ({job['comment']}) asked for {job['minutes']} min, {job['mem_mb']} MB, {job['cpus']} CPUs; "
             f"rule {want['rule']} says runtime={want['runtime']}, mem_mb={want['mem_mb']}, threads={want['threads']}")
         assert job["state"] == "COMPLETED", f"SLURM job {jobid} ({job['comment']}) is {job['state']}"
-    # each job's SLURM log is where the README says
+    # each job's SLURM log is where docs/cluster.md says
     for _, jobid, path in submitted:
         assert Path(path).is_file() and Path(path).is_relative_to(root / ".snakemake" / "slurm_logs"), path
 

@@ -10,8 +10,8 @@ from sbotlab import cli, config, stages
 from sbotlab.config import ConfigError, knob
 
 SECTIONS = (stages.EvolutionConfig, stages.SelectionConfig, stages.PostevalConfig, stages.SnapshotsConfig,
-            stages.RaceSampleConfig, stages.PoolRolesConfig, stages.NoiseConfig, stages.PhasesConfig, stages.RobotTestsConfig,
-            stages.ScalabilityConfig)
+            stages.RaceSampleConfig, stages.PoolRolesConfig, stages.RunFindingsConfig, stages.RoleMapConfig,
+            stages.NoiseConfig, stages.PhasesConfig, stages.RobotTestsConfig, stages.ScalabilityConfig)
 
 
 def _scale(name):
@@ -37,9 +37,9 @@ def test_evolution_embeds_the_ga_settings():
 @pytest.mark.parametrize("change, message", [
     ({"trails": 3}, "noise.trails is not a key of this section"),
     ({"seed": None}, "noise.seed is missing"),
-    ({"trials": 0}, "noise.trials: 0 is less than the minimum of 1"),
+    ({"trials": 0}, "noise.trials = 0: must be an integer >= 1"),
     ({"levels": [0.0, 0.1, 0.1]}, "noise.levels repeats 0.1"),
-    ({"trials": 1}, "phases.trials: 1 is less than the minimum of 2"),
+    ({"trials": 1}, "phases.trials = 1: must be an integer >= 2"),
 ])
 def test_a_bad_section_fails_naming_the_key(change, message):
     stage = stages.PhasesConfig if message.startswith("phases") else stages.NoiseConfig
@@ -108,7 +108,7 @@ def test_the_workflow_config_file_supplies_the_settings_and_is_embedded_unchange
 
 def test_an_override_is_checked_by_the_schema_and_the_cross_checks():
     args = _parser(stages.NoiseConfig).parse_args(["--trials", "0", "--scale", "test"])
-    with pytest.raises(cli.UsageError, match="noise.trials: 0 is less than the minimum of 1"):
+    with pytest.raises(cli.UsageError, match="noise.trials = 0: must be an integer >= 1"):
         stages.from_args(args, stages.NoiseConfig)
     args = _parser(stages.EvolutionConfig).parse_args(["--population", "99", "--scale", "test"])
     with pytest.raises(cli.UsageError, match="evolution.population must equal evolution.n_parents x evolution.copies"):

@@ -143,9 +143,9 @@ def _config(variants_section):
 
 
 def _schema_validate(cfg):
-    from snakemake.utils import validate
+    from sbotlab.config import validate
 
-    validate(cfg, str(ROOT / "workflow" / "schemas" / "config.schema.yaml"))
+    validate(cfg)  # as workflow/rules/common.smk validates
 
 
 def test_study_variants_resolve_and_validate():
@@ -227,7 +227,7 @@ def test_variants_run_at_the_test_scale_and_the_chapter_renders_them(e2e_root):
     assert len(names) == 2 and not (data / "variants" / "baseline").exists()  # the baseline is the main results
     for name in names:
         for ds in ("evolution.nc", "selection.nc", "posteval.nc", "noise_sweep.nc", "noise_breakdown.nc",
-                   "phases.nc", "pool_roles.nc"):
+                   "phases.nc", "pool_roles.nc", "run_findings.nc"):
             assert (data / "variants" / name / ds).exists(), (name, ds)
         provenance = json.loads((data / "variants" / name / "config.json").read_text())
         assert provenance["world"] == cfg["variants"][name]["world"]
@@ -246,6 +246,11 @@ def test_variants_run_at_the_test_scale_and_the_chapter_renders_them(e2e_root):
     for name in ["baseline", *names]:
         assert f">{name}<" in page, name
     assert "Does the strategy skip the RA-phase" in page and "Selection ties" in page
+    assert "Every run, not only the chosen controller" in page
+    # each variant is read on every run's best controller: as many runs as the variant evolved
+    assert [int(summary.runs_read.sel(variant=n)) for n in ["baseline", *names]] == [
+        contracts.load_evolution((data if n == "baseline" else data / "variants" / n) / "evolution.nc").sizes["run"]
+        for n in ["baseline", *names]]
 
 
 def _traces(amplitude_deg, period_steps=10, offset_deg=20.0, ra_steps=60, end=80):

@@ -11,7 +11,7 @@ evolution:
   trials_per_duplet: 4   # 10 duplets x 4 = 40 trials
   noise_scale: 1.0
   checkpoint_every: 100
-  batch_runs: false      # true: all runs in one job, evaluated together (same results; README, Measured performance)
+  batch_runs: false      # true: all runs in one job, evaluated together (same results; docs/reproducibility.md)
 selection:
   first_generation: 5000
   stride: 1              # every generation of the second half, as in the paper
@@ -19,7 +19,7 @@ selection:
   trials_per_duplet: 1000
   chunks: 20
   seed: 1001
-  method: racing         # or exhaustive (the paper): see README, Measured performance
+  method: racing         # or exhaustive (the paper): see docs/measurements/2026-12-performance-history.md
   race_first: 50         # repeats per duplet in the first racing slice; slices double
   race_z: 3.0
 posteval:
@@ -40,6 +40,20 @@ race_sample:
   of: paper
 pool_roles:
   top: 8            # best selection-pool members post-evaluated for their role ratios (sensitivity chapter)
+# Every run's best genotype every 500 generations (chapter "What sets the role").
+run_findings:
+  stride: 500
+  trials_per_duplet: 100
+  noise_levels: [0.0, 0.01, 0.03, 0.1, 0.3, 1.0]
+  noise_trials: 200
+  ra_trials: 60
+  seed: 8008
+role_map:
+  distance_steps: 51
+  offset_steps: 11
+  noise_starts: 10
+  noise_repeats: 10
+  seed: 9009
 snapshots:
   trials_per_duplet: 4
   seed: 5005

@@ -1,10 +1,11 @@
-# Default scale: the whole DAG in under 30 min on 2 cores (see README, Measured performance).
-# 2,000 generations: in the sensitivity study (4 runs x 2,500 generations, mutation
-# sigma 0.5), run 4 first reached F = 100 at generation 440, and a seed's evolution
-# does not depend on the run's length, so at least one run here reaches F = 100.
+# Default scale: the paper's evolution length with fewer runs and trials, the whole DAG in
+# about 30 min on 2 cores (the Performance chapter measures each build).  The paper's controller
+# is a 5,000-10,000-generation one: at 2,000 generations the best controllers either solved
+# symmetric starts or allocated roles by (alpha, beta), not both (chapter "What sets the role").
+# Two runs of 10,000 generations cost about the CPU of four of 5,000 and run side by side on 2 cores.
 evolution:
-  runs: 4
-  generations: 2000
+  runs: 2
+  generations: 10000
   population: 100
   n_parents: 5
   copies: 20
@@ -14,15 +15,15 @@ evolution:
   trials_per_duplet: 4
   noise_scale: 1.0
   checkpoint_every: 100
-  batch_runs: false      # true: all runs in one job, evaluated together (same results; README, Measured performance)
+  batch_runs: false      # true: all runs in one job, evaluated together (same results; docs/reproducibility.md)
 selection:
-  first_generation: 1000
-  stride: 20
+  first_generation: 5000   # the second half of each run, as in the paper
+  stride: 50               # every 50th generation: 100 members per run (the paper: every generation)
   theta_n: 8
   trials_per_duplet: 20
   chunks: 2
   seed: 1001
-  method: racing         # or exhaustive (the paper): see README, Measured performance
+  method: racing         # or exhaustive (the paper): see docs/measurements/2026-12-performance-history.md
   race_first: 2          # repeats per duplet in the first racing slice; slices double
   race_z: 3.0
 posteval:
@@ -43,6 +44,23 @@ race_sample:
   of: paper
 pool_roles:
   top: 8            # best selection-pool members post-evaluated for their role ratios (sensitivity chapter)
+# Every run's best genotype every stride-th generation, measured as the chosen one is
+# (chapter "What sets the role"); 10 generations x 2 runs here.
+run_findings:
+  stride: 1000
+  trials_per_duplet: 100
+  noise_levels: [0.0, 0.01, 0.03, 0.1, 0.3, 1.0]
+  noise_trials: 200
+  ra_trials: 60
+  seed: 8008
+# The chosen and each run's last best controller with every noise term off: every Theta_8 duplet x
+# start distance (0.1 cm steps) x each robot's orientation offset (1 degree steps within +-5).
+role_map:
+  distance_steps: 51
+  offset_steps: 11
+  noise_starts: 10
+  noise_repeats: 10
+  seed: 9009
 snapshots:
   trials_per_duplet: 4
   seed: 5005

@@ -11,7 +11,7 @@ evolution:
   trials_per_duplet: 4
   noise_scale: 1.0
   checkpoint_every: 2
-  batch_runs: false      # true: all runs in one job, evaluated together (same results; README, Measured performance)
+  batch_runs: false      # true: all runs in one job, evaluated together (same results; docs/reproducibility.md)
 selection:
   first_generation: 3
   stride: 1
@@ -19,7 +19,7 @@ selection:
   trials_per_duplet: 2
   chunks: 2
   seed: 1001
-  method: racing         # or exhaustive (the paper): see README, Measured performance
+  method: racing         # or exhaustive (the paper): see docs/measurements/2026-12-performance-history.md
   race_first: 1          # repeats per duplet in the first racing slice; slices double
   race_z: 3.0
 posteval:
@@ -42,6 +42,19 @@ race_sample:
   of: test
 pool_roles:
   top: 3            # best selection-pool members post-evaluated for their role ratios (sensitivity chapter)
+run_findings:
+  stride: 3
+  trials_per_duplet: 2
+  noise_levels: [0.0, 1.0]
+  noise_trials: 8
+  ra_trials: 8
+  seed: 8008
+role_map:
+  distance_steps: 3
+  offset_steps: 3
+  noise_starts: 2
+  noise_repeats: 2
+  seed: 9009
 snapshots:
   trials_per_duplet: 1
   seed: 5005

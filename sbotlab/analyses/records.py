@@ -10,6 +10,8 @@ instead.
 """
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import xarray as xr
 
@@ -93,3 +95,39 @@ def posteval_dataset(genotype, theta_n: int = paper.POSTEVAL_THETA_N,
     ds = to_duplet_trial(res, d, trials_per_duplet)
     ds.attrs.update(run_attrs(theta_n, trials_per_duplet, seed, noise_scale, max_collisions))
     return ds
+
+
+# A controller "does both" of section 6.2's findings when its symmetric success and its median asymmetric
+# role ratio each reach the lower edge of the scorecard's band for them (about 95 %, near 100 %).
+DOES_BOTH = 0.9
+
+
+def does_both(success_sym, role_ratio_asym):
+    """Symmetric starts solved and roles in asymmetric starts set by the start (see DOES_BOTH)."""
+    return (np.asarray(success_sym) >= DOES_BOTH) & (np.asarray(role_ratio_asym) >= DOES_BOTH)
+
+
+def per_controller(ds: xr.Dataset) -> xr.Dataset:
+    """Each (run, generation)'s success, median role ratio and RA share, from ``run_findings.nc``.
+
+    Success pools the trials of each kind of start; the role ratio is the
+    median over its duplets (NaN for a controller that never grips there).
+    """
+    n = int(ds.attrs["trials_per_duplet"])
+    k, n_l = ds["n_success"].values, ds["n_l_gripper"].values
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rr = np.where(k > 0, np.maximum(n_l, k - n_l) / np.maximum(k, 1), np.nan)
+    sym = ds["symmetric"].values.astype(bool)
+    out = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # a controller that never grips: NaN medians
+        for name, mask in (("asym", ~sym), ("sym", sym)):
+            out[f"success_{name}"] = (("run", "generation"), k[..., mask].sum(-1) / (n * mask.sum()))
+            out[f"role_ratio_{name}"] = (("run", "generation"), np.nanmedian(rr[..., mask], axis=-1))
+    ra_n = ds["ra_n_success"].values
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out["ra_share"] = (("run", "generation"), np.where(ra_n > 0, ds["ra_n_with_phase"].values / np.maximum(ra_n, 1),
+                                                          np.nan))
+    out["role_ratio"] = (("run", "generation", "duplet"), rr)
+    return xr.Dataset(out, coords={"run": ds["run"], "generation": ds["generation"], "duplet": ds["duplet"],
+                                   "symmetric": ds["symmetric"]})

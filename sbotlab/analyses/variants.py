@@ -26,7 +26,7 @@ from ..cli import UsageError, writable_output
 from ..io import DatasetError, write_dataset
 from ..variants import BASELINE
 from .behaviour import PhaseRule, detect_trial, sign_change_events, trace_signals
-from .records import posteval_dataset
+from .records import DOES_BOTH, does_both, per_controller, posteval_dataset
 from .statistics import median_ci, paired_tie, wilson
 
 TIE_LEVEL = 0.95
@@ -112,6 +112,7 @@ def summarise_variant(folder) -> dict:
     br = contracts.load_noise_breakdown(folder / "noise_breakdown.nc")
     ph = contracts.load_phases(folder / "phases.nc")
     pr = contracts.load_pool_roles(folder / "pool_roles.nc")
+    last = per_controller(contracts.load_run_findings(folder / "run_findings.nc")).isel(generation=-1)
     reached = evo["reached_F100"].values.astype(bool)
     first = evo["first_generation_F100"].values
     sym = pe["symmetric"].values.astype(bool)
@@ -146,7 +147,15 @@ def summarise_variant(folder) -> dict:
         "tied_n": int(tied.sum()),
         "tied_rr_asym_min": stat(np.min, finite_tied), "tied_rr_asym_max": stat(np.max, finite_tied),
     })
+    run_values = {q: last[q].values for q in ("success_asym", "success_sym", "role_ratio_asym", "role_ratio_sym")}
+    row.update({
+        "runs_read": int(last.sizes["run"]),
+        "runs_both": int(does_both(run_values["success_sym"], run_values["role_ratio_asym"]).sum()),
+        "runs_rr_asym_high": int((run_values["role_ratio_asym"] >= DOES_BOTH).sum()),
+        "runs_sym_success_high": int((run_values["success_sym"] >= DOES_BOTH).sum()),
+    })
     curves = {
+        "runs": run_values,
         "sweep_levels": sweep["noise_scale"].values,
         "sym_success": sr[cond.index("symmetric")],
         "asym_success": sr[cond.index("asymmetric")],
@@ -173,7 +182,12 @@ def summary_dataset(data_dir, names, descriptions=None) -> xr.Dataset:
     comps = curves[0]["breakdown_components"]
     top = max(len(c["pool_rr_asym"]) for c in curves)
     pad = lambda a, fill: np.concatenate([np.asarray(a, float), np.full(top - len(a), fill)])  # noqa: E731
+    n_runs = max(r["runs_read"] for r in rows)
+    pad_runs = lambda a: np.concatenate([np.asarray(a, float), np.full(n_runs - len(a), np.nan)])  # noqa: E731
     data = {key: ("variant", np.array([r[key] for r in rows])) for key in rows[0]}
+    for q in curves[0]["runs"]:
+        data[f"run_{q}"] = (("variant", "run_index"), np.stack([pad_runs(c["runs"][q]) for c in curves]),
+                            {"long_name": f"{q} of each run's best controller of its last generation read"})
     data.update({
         "sym_success": (("variant", "noise_scale"), np.stack([c["sym_success"] for c in curves])),
         "asym_success": (("variant", "noise_scale"), np.stack([c["asym_success"] for c in curves])),
@@ -192,8 +206,9 @@ def summary_dataset(data_dir, names, descriptions=None) -> xr.Dataset:
             "noise_scale": ("noise_scale", levels),
             "component": ("component", comps),
             "rank": ("rank", np.arange(top)),
+            "run_index": ("run_index", np.arange(n_runs)),
         },
-        attrs={"ratio_of_asymmetric": RATIO_OF_ASYMMETRIC},
+        attrs={"ratio_of_asymmetric": RATIO_OF_ASYMMETRIC, "does_both": DOES_BOTH},
     )
 
 

@@ -2,8 +2,6 @@
 from __future__ import annotations
 
 import io as _io
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Sequence
@@ -116,16 +114,10 @@ def save_animation(anim: Animation, path, dpi=72) -> Path:
                 image = Image.frombuffer("RGBA", size, bytes(fig.canvas.buffer_rgba()), "raw", "RGBA", 0, 1)
                 last = frame
             images.append(image)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".tmp.gif", dir=path.parent)
-        os.close(fd)
-        tmp = Path(tmp)
-        try:
-            images[0].save(tmp, save_all=True, append_images=images[1:], duration=int(1000 / anim.fps), loop=0)
-            io.commit_atomic(tmp, path)
-        except BaseException:
-            tmp.unlink(missing_ok=True)
-            raise
+        buf = _io.BytesIO()
+        images[0].save(buf, format="GIF", save_all=True, append_images=images[1:], duration=int(1000 / anim.fps),
+                       loop=0)
+        io.write_bytes_atomic(buf.getvalue(), path)
     finally:
         plt.close(fig)
     return path

@@ -12,12 +12,14 @@ import sys
 from pathlib import Path
 from types import SimpleNamespace
 
-from snakemake.utils import validate
+from snakemake.exceptions import WorkflowError
 
 from sbotlab.config import BATCH_EVOLUTION_KEYS
 from sbotlab.config import check as check_config
 from sbotlab.config import checkpoint_tag
 from sbotlab.config import resolve as resolve_config
+from sbotlab.config import validate as validate_config
+from sbotlab.datacheck import workflow_stop
 from sbotlab.locks import clear_stale_lock, record_owner
 from sbotlab import figures as _figures
 from sbotlab import variants as _variants
@@ -25,7 +27,7 @@ from sbotlab import variants as _variants
 _resolved = resolve_config(config)
 config.clear()
 config.update(_resolved)
-validate(config, "../schemas/config.schema.yaml")  # relative to this file
+validate_config(config)  # workflow/schemas/config.schema.yaml: a line per bad key, its value and the rule
 check_config(config)  # cross-field checks: before any job starts, like the schema's
 
 # A snakemake killed on this machine leaves its lock behind; a plain rerun
@@ -34,6 +36,14 @@ clear_stale_lock()
 
 SCALE = config["scale"]
 DATA = f"data/{SCALE}"
+
+# No job may read a damaged dataset (truncated, or breaking its contract), and Snakemake must not
+# delete the outputs of the jobs it would rerun around it: stop before planning any, naming each
+# file and its rebuild command (sbotlab/datacheck.py).  Jobs of a run re-parse this file: not there.
+if not (workflow.remote_exec or workflow.subprocess_exec):
+    _damaged = workflow_stop(DATA)
+    if _damaged:
+        raise WorkflowError(_damaged)
 FIGURES = f"figures/{SCALE}"
 LOGS = f"logs/{SCALE}"
 BENCH = f"benchmarks/{SCALE}"
@@ -111,7 +121,7 @@ EVOLVE_RUNS_SHELL = (
 def evolve_runs_resources(evo):
     """Runtime (minutes) and memory of the one job that evolves all runs of ``evo``.
 
-    Memory as one run's job: 20 runs of 100 genotypes in one batch peaked at 541 MB (README).
+    Memory as one run's job: 20 runs of 100 genotypes in one batch peaked at 541 MB (docs/measurements/2026-12-performance-history.md).
     """
     runs = int(evo["runs"])
     return {"runtime": max(10, int(runs * evo["generations"] * 0.6 / 60 * 2)), "mem_mb": 2000}
@@ -119,7 +129,7 @@ def evolve_runs_resources(evo):
 
 def validate_variant(cfg):
     """Check a variant's resolved config against the workflow schema."""
-    validate(cfg, "../schemas/config.schema.yaml")  # relative to this file
+    validate_config(cfg)
 
 
 def variant_cfg(wc):

@@ -221,8 +221,25 @@ use rule pool_roles as variant_pool_roles with:
         ),
 
 
+use rule run_findings as variant_run_findings with:
+    input:
+        evolution=f"{VDATA}/evolution.nc",
+    output:
+        f"{VDATA}/run_findings.nc",
+    log:
+        f"{VLOGS}/run_findings.log",
+    benchmark:
+        f"{VBENCH}/run_findings.tsv"
+    params:
+        **variant_params(
+            settings=lambda wc: settings(run_findings=variant_cfg(wc)["run_findings"],
+                                         posteval={k: variant_cfg(wc)["posteval"][k] for k in ("theta_n", "max_collisions")})
+        ),
+
+
 # The per-variant datasets the summary reads (the baseline's are the main ones).
-VARIANT_DATASETS = ("evolution.nc", "posteval.nc", "noise_sweep.nc", "noise_breakdown.nc", "phases.nc", "pool_roles.nc")
+VARIANT_DATASETS = ("evolution.nc", "posteval.nc", "noise_sweep.nc", "noise_breakdown.nc", "phases.nc", "pool_roles.nc",
+                    "run_findings.nc")
 
 
 rule variants_summary:

@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: sbotlab workflow configuration (a scale file merged with config/config.yaml)
 type: object
 additionalProperties: false
-required: [scale, evolution, selection, race_sample, posteval, noise, phases, snapshots, pool_roles, robot_tests, scalability]
+required: [scale, evolution, selection, race_sample, posteval, noise, phases, snapshots, pool_roles, run_findings, role_map, robot_tests, scalability]
 $defs:
   seed: {type: integer, minimum: 0, maximum: 4294967295}
   theta_n: {type: integer, minimum: 1, maximum: 360}
@@ -129,6 +129,31 @@ properties:
     required: [top]
     properties:
       top: {$ref: "#/$defs/count", description: "best selection-pool members post-evaluated (on the post-evaluation's trials) for their role ratios"}
+  run_findings:
+    type: object
+    additionalProperties: false
+    required: [stride, trials_per_duplet, noise_levels, noise_trials, ra_trials, seed]
+    properties:
+      stride: {$ref: "#/$defs/count", description: "every stride-th generation of each run (and its last) is read"}
+      trials_per_duplet: {$ref: "#/$defs/count", description: "post-evaluation trials per duplet of each controller"}
+      noise_levels:
+        type: array
+        minItems: 2
+        items: {type: number, minimum: 0}
+        description: "noise factors of each controller's short noise sweep"
+      noise_trials: {type: integer, minimum: 2, description: "trials per condition and level of the short noise sweep"}
+      ra_trials: {type: integer, minimum: 2, description: "recorded trials per controller for the role-allocation phase"}
+      seed: {$ref: "#/$defs/seed"}
+  role_map:
+    type: object
+    additionalProperties: false
+    required: [distance_steps, offset_steps, noise_starts, noise_repeats, seed]
+    properties:
+      distance_steps: {type: integer, minimum: 2, description: "start distances on the grid, 25 to 30 cm inclusive"}
+      offset_steps: {$ref: "#/$defs/count", description: "orientation offsets of each robot, -5 to 5 degrees inclusive"}
+      noise_starts: {$ref: "#/$defs/count", description: "fixed starts per duplet for the noise test"}
+      noise_repeats: {$ref: "#/$defs/count", description: "noisy trials per fixed start"}
+      seed: {$ref: "#/$defs/seed"}
   robot_tests:
     type: object
     additionalProperties: false

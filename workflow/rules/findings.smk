@@ -1,0 +1,63 @@
+# Stage 'findings' (section 6.2 read across runs; chapter "What sets the role"):
+# every run's best genotype at several generations post-evaluated, swept over
+# noise and traced (run_findings), and the chosen and each run's last best
+# controller on a grid of start conditions with noise off and on (role_map).
+from sbotlab.estimate import job_trials
+
+RUN_FINDINGS = config["run_findings"]
+ROLE_MAP = config["role_map"]
+
+
+def engine_runtime_minutes(rule):
+    """Snakemake's ``runtime`` for an engine job: its trials at ~0.3 ms each on one core, doubled, plus 5 min."""
+    return max(10, int(job_trials(rule, config, EVO["runs"], 1.0) * 3e-4 / 60 * 2) + 5)
+
+
+rule run_findings:
+    input:
+        evolution=f"{DATA}/evolution.nc",
+    output:
+        f"{DATA}/run_findings.nc",
+    log:
+        f"{LOGS}/run_findings.log",
+    benchmark:
+        f"{BENCH}/run_findings.tsv"
+    params:
+        **COMMON,
+        settings=settings(run_findings=RUN_FINDINGS, posteval={k: POSTEVAL[k] for k in ("theta_n", "max_collisions")}),
+    threads: 1
+    conda:
+        conda_env
+    resources:
+        runtime=engine_runtime_minutes("run_findings"),
+        mem_mb=4000,
+    shell:
+        "{params.sbotlab} run-findings --evolution {input.evolution} --out {output} "
+        "--workflow-config {params.config_json} > {log} 2>&1"
+
+
+rule role_map:
+    input:
+        selection=f"{DATA}/selection.nc",
+        evolution=f"{DATA}/evolution.nc",
+    output:
+        f"{DATA}/role_map.nc",
+    log:
+        f"{LOGS}/role_map.log",
+    benchmark:
+        f"{BENCH}/role_map.tsv"
+    params:
+        **COMMON,
+        settings=settings(role_map=ROLE_MAP, posteval={k: POSTEVAL[k] for k in ("theta_n", "max_collisions")}),
+    threads: 1
+    conda:
+        conda_env
+    resources:
+        runtime=engine_runtime_minutes("role_map"),
+        mem_mb=4000,
+    shell:
+        "{params.sbotlab} role-map --selection {input.selection} --evolution {input.evolution} --out {output} "
+        "--workflow-config {params.config_json} > {log} 2>&1"
+
+
+ALL_TARGETS += [f"{DATA}/run_findings.nc", f"{DATA}/role_map.nc"]
