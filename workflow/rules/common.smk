@@ -106,6 +106,15 @@ def settings(**sections):
     return json.dumps(sections, sort_keys=True)
 
 
+def engine_runtime_minutes(rule):
+    """Snakemake's ``runtime`` for an engine job: its trials (sbotlab.estimate.job_trials) at ~0.3 ms each on
+    one core, doubled, plus 5 min."""
+    from sbotlab.estimate import job_trials
+
+    trials = job_trials(rule, config, config["evolution"]["runs"], 1.0)
+    return max(10, int(trials * 3e-4 / 60 * 2) + 5)
+
+
 def run_settings(evo):
     """The evolution settings one run depends on: not how many runs there are, nor how they are scheduled."""
     return settings(evolution={k: v for k, v in evo.items() if k not in BATCH_EVOLUTION_KEYS})

@@ -2,15 +2,8 @@
 # every run's best genotype at several generations post-evaluated, swept over
 # noise and traced (run_findings), and the chosen and each run's last best
 # controller on a grid of start conditions with noise off and on (role_map).
-from sbotlab.estimate import job_trials
-
 RUN_FINDINGS = config["run_findings"]
 ROLE_MAP = config["role_map"]
-
-
-def engine_runtime_minutes(rule):
-    """Snakemake's ``runtime`` for an engine job: its trials at ~0.3 ms each on one core, doubled, plus 5 min."""
-    return max(10, int(job_trials(rule, config, EVO["runs"], 1.0) * 3e-4 / 60 * 2) + 5)
 
 
 rule run_findings:
