@@ -42,9 +42,11 @@ on_cluster = [
 
 SLURM_DIR = REPO / "tests" / "slurm"
 PROFILE_ARGS = ("--profile", "profiles/slurm", "--profile", "tests/slurm/profile")
-# Evolution, selection and post-evaluation, a figure of it and a chapter that reads it.
+# Evolution, selection and post-evaluation, a figure of it and a chapter that reads it (and the role map,
+# which that chapter reads too).
 TARGETS = ("data/test/posteval.nc", "figures/test/fig4a.png", "book/_executed/test/posteval.ipynb")
-CHAIN = {"evolve", "evolution_combined", "select_chunk", "select_merge", "posteval", "figure", "book_notebook"}
+CHAIN = {"evolve", "evolution_combined", "select_chunk", "select_merge", "posteval", "role_map", "figure",
+         "book_notebook"}
 SUBMITTED = re.compile(r"Job (\d+) has been submitted with SLURM jobid (\d+) \(log: (.+)\)\.")
 RUN_ID = re.compile(r"SLURM run ID: (\S+)")
 
