@@ -145,7 +145,8 @@ def job_trials(rule: str, config: dict, pooled_runs: int, racing_fraction: float
         per_controller = (_pairs(int(pe["theta_n"])) * int(rf["trials_per_duplet"])
                           + 3 * len(rf["noise_levels"]) * int(rf["noise_trials"])
                           + RECORDED_TRIAL_COST * int(rf["ra_trials"]))
-        return int(ev["runs"]) * (int(ev["generations"]) // int(rf["stride"]) + 1) * per_controller
+        read = -(-int(ev["generations"]) // int(rf["stride"]))  # every stride-th generation, the last included
+        return int(ev["runs"]) * read * per_controller
     if rule == "role_map":  # the chosen and each run's controller: the grid and the noise test
         rm = config["role_map"]
         per_controller = _pairs(int(pe["theta_n"])) * (int(rm["distance_steps"]) * int(rm["offset_steps"]) ** 2

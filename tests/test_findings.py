@@ -80,3 +80,17 @@ def test_the_chapter_answers_from_the_datasets(e2e_root):
     assert f"Of the {both.size} controllers read here, {int(both.sum())} do both" in page
     scorecard = (e2e_root / "book" / "_build" / "test" / "html" / "scorecard.html").read_text()
     assert "across runs" in scorecard
+
+
+@pytest.mark.parametrize("generations, stride", [(10_000, 500), (10_000, 1_000), (6, 3), (6, 4), (7, 7), (5, 10)])
+def test_the_estimate_counts_the_controllers_the_stage_reads(generations, stride):
+    from sbotlab import estimate
+
+    cfg = {"evolution": {"runs": 1, "generations": generations}, "posteval": {"theta_n": 8},
+           "run_findings": {"stride": stride, "trials_per_duplet": 1, "noise_levels": [], "noise_trials": 0,
+                            "ra_trials": 0}}
+    for section in ("selection", "noise", "phases"):
+        cfg[section] = {}
+    per_controller = 36
+    read = len(findings.controller_generations(generations, stride))
+    assert estimate.job_trials("run_findings", cfg, 1, 1.0) == read * per_controller
