@@ -7,7 +7,7 @@ import xarray as xr
 
 from conftest import assert_figure
 from sbotlab import contracts, ctrnn
-from sbotlab.analyses import behaviour, phases, statistics
+from sbotlab.analyses import behaviour, phases, statistics, trials
 
 DT = 0.2
 STEPS = 251
@@ -289,7 +289,7 @@ def test_analyse_with_no_success_reports_zero_counts_not_numbers():
 
 
 def test_trace_trials_split():
-    tr, names = phases.trace_trials(11, 4004)
+    tr, names = trials.trace_trials(11, 4004)
     assert len(tr) == 11 and list(names).count("asymmetric") == 6
     sym = names == "symmetric"
     np.testing.assert_array_equal(tr.alpha[sym], tr.beta[sym])

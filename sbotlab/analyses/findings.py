@@ -33,7 +33,7 @@ from . import roles
 from .behaviour import detected_phases
 from .records import per_controller, run_attrs
 from .statistics import bootstrap_mean_ci
-from .trials import CONDITIONS, condition_trials, theta_trials
+from .trials import CONDITIONS, condition_trials, theta_trials, trace_trials
 
 
 def controller_generations(n_generations: int, stride: int) -> np.ndarray:
@@ -48,9 +48,7 @@ def _ra_phase_counts(genotype, n_trials: int, seed: int, max_collisions: int) ->
     """(successful recorded trials, those with a role-allocation phase) of one controller."""
     from .. import evaluate
 
-    n_asym = n_trials - n_trials // 2
-    parts = [condition_trials("asymmetric", n_asym, seed), condition_trials("symmetric", n_trials - n_asym, seed)]
-    trials = evaluate.Trials(*(np.concatenate([a, b]) for a, b in zip(*parts)))
+    trials, _ = trace_trials(n_trials, seed)
     rec = evaluate.record(genotype, trials, world_overrides={"max_collisions": int(max_collisions)})
     gripper, end = rec["gripper"].values, rec["end_step"].values
     dt = float(rec["time"].values[1] - rec["time"].values[0])

@@ -34,7 +34,7 @@ from ..cli import UsageError, load_workflow_config, writable_output
 from ..io import write_dataset
 from .behaviour import PHASES, PhaseRule, detect_trial, trace_signals
 from .statistics import NFFT, cv_accuracy, dominant_frequency
-from .trials import condition_trials, load_chosen_genotype
+from .trials import load_chosen_genotype, trace_trials
 
 ROLES = ("gripper", "grippee")
 TRACE_CONDITIONS = ("asymmetric", "symmetric")
@@ -54,20 +54,6 @@ class RoleRule(NamedTuple):
 
 
 # ---------------------------------------------------------------- recording
-
-
-def trace_trials(n_trials: int, seed: int):
-    """(Trials, condition names per trial): first half asymmetric, second half symmetric."""
-    from .. import evaluate
-
-    n_trials = int(n_trials)
-    if n_trials < 2:
-        raise ValueError(f"phases need at least 2 trials (one per condition), got {n_trials}")
-    n_asym = n_trials - n_trials // 2
-    parts = [condition_trials("asymmetric", n_asym, seed), condition_trials("symmetric", n_trials - n_asym, seed)]
-    trials = evaluate.Trials(*(np.concatenate([a, b]) for a, b in zip(*parts)))
-    names = np.array(["asymmetric"] * n_asym + ["symmetric"] * (n_trials - n_asym))
-    return trials, names
 
 
 def record_traces(genotype, n_trials: int, seed: int, noise_scale: float = 1.0) -> xr.Dataset:

@@ -115,8 +115,7 @@ def per_controller(ds: xr.Dataset) -> xr.Dataset:
     """
     n = int(ds.attrs["trials_per_duplet"])
     k, n_l = ds["n_success"].values, ds["n_l_gripper"].values
-    with np.errstate(invalid="ignore", divide="ignore"):
-        rr = np.where(k > 0, np.maximum(n_l, k - n_l) / np.maximum(k, 1), np.nan)
+    rr = roles.role_ratio_from_counts(n_l, k - n_l)
     sym = ds["symmetric"].values.astype(bool)
     out = {}
     with warnings.catch_warnings():

@@ -50,11 +50,7 @@ def _valid(g):
 def majority_share(gripper, axis=None) -> np.ndarray:
     """Share of the successful entries (gripper >= 0) held by the more frequent robot; NaN where none succeeded."""
     g = _valid(gripper)
-    n_l = np.sum(g == roles.GRIPPER_L, axis=axis)
-    n_r = np.sum(g == roles.GRIPPER_R, axis=axis)
-    n = n_l + n_r
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(n > 0, np.maximum(n_l, n_r) / np.maximum(n, 1), np.nan)
+    return roles.role_ratio_from_counts(np.sum(g == roles.GRIPPER_L, axis=axis), np.sum(g == roles.GRIPPER_R, axis=axis))
 
 
 def role_changes(gripper, axis: int = -1) -> np.ndarray:

@@ -93,10 +93,15 @@ def _l_fraction(gripper, success, axis=-1):
         return np.where(n > 0, n_l / np.maximum(n, 1), np.nan)
 
 
-def _role_ratio(gripper, success, axis=-1):
-    n_l, n_r = _counts(gripper, success, axis)
+def role_ratio_from_counts(n_l, n_r):
+    """max(n_L, n_R) / (n_L + n_R) from the counts of successes in which L and R gripped; NaN where both are 0."""
+    n_l, n_r = np.asarray(n_l), np.asarray(n_r)
     n = n_l + n_r
     return np.where(n > 0, np.maximum(n_l, n_r) / np.maximum(n, 1), np.nan)
+
+
+def _role_ratio(gripper, success, axis=-1):
+    return role_ratio_from_counts(*_counts(gripper, success, axis))
 
 
 def _n_success(gripper, success, axis=-1):

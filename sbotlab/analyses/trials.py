@@ -74,3 +74,16 @@ def condition_trials(condition: str, n_trials: int, seed: int):
     """``n_trials`` round-robin trials of a condition, on the condition's key stream under ``seed``."""
     return round_robin_trials(seed, condition_duplets(condition), n_trials, stream=(_STREAMS[condition],))
 
+
+def trace_trials(n_trials: int, seed: int):
+    """(Trials, condition names per trial): first half asymmetric, second half symmetric (the traced trials)."""
+    from .. import evaluate
+
+    n_trials = int(n_trials)
+    if n_trials < 2:
+        raise ValueError(f"phases need at least 2 trials (one per condition), got {n_trials}")
+    n_asym = n_trials - n_trials // 2
+    parts = [condition_trials("asymmetric", n_asym, seed), condition_trials("symmetric", n_trials - n_asym, seed)]
+    trials = evaluate.Trials(*(np.concatenate([a, b]) for a, b in zip(*parts)))
+    names = np.array(["asymmetric"] * n_asym + ["symmetric"] * (n_trials - n_asym))
+    return trials, names
