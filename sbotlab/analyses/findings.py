@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from .. import contracts, paper
+from .. import contracts
 from ..cli import UsageError, writable_output
 from ..io import write_dataset
 from . import role_map as rmap
@@ -259,6 +259,3 @@ def _run_role_map(args):
                                 ds.noise_share.values)))
     return 0
 
-
-PAPER_POINT = {"success_sym": paper.value(paper.POSTEVAL, "median_success_symmetric"),
-               "role_ratio_asym": paper.value(paper.POSTEVAL, "role_ratio_asymmetric")}
