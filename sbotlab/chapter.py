@@ -193,13 +193,38 @@ def table(df, formats=None, index: bool = False) -> Table:
 
 
 class ScorecardTable:
-    """The scorecard's rows (:class:`sbotlab.compare.Row`) as one HTML table with links to the chapters."""
+    """The scorecard's rows (:class:`sbotlab.compare.Row`) as one HTML table with links to the chapters.
+
+    With ``reference`` (a record of :mod:`sbotlab.reference`), a column beside this build's shows the
+    reference build's value and verdict for the same claim, and says so visibly when the record is stale.
+    """
 
     HEADER = ("claim (the chapter that shows it)", "paper", "this build, 95 % interval", "measured at", "verdict",
               "across runs: best controllers reproducing it")
 
-    def __init__(self, rows):
+    def __init__(self, rows, reference=None, stale: bool | None = None):
         self.rows = list(rows)
+        self.reference = reference
+        if reference is not None and stale is None:
+            from .reference import is_stale
+
+            stale = is_stale(reference)
+        self.stale = bool(stale)
+
+    def _reference_header(self) -> str:
+        from .reference import label
+
+        return f"{label(self.reference)['column']}" + (f" – {STALE_NOTE}" if self.stale else "")
+
+    def _reference_cell(self, claim: str) -> tuple[str, str]:
+        """(html, markdown) of the reference build's value and verdict for ``claim``; a dash where it has none."""
+        ref = next((r for r in self.reference["scorecard"] if r["claim"] == claim), None)
+        if ref is None:
+            return "–", "–"
+        kind = ref["verdict"].split(" at ")[0].replace(" ", "-")
+        cell = (f'{html.escape(ref["build"])}<br><small>{html.escape(ref["scale"])}</small><br>'
+                f'<span class="sbotlab-verdict {kind}">{html.escape(ref["verdict"])}</span>')
+        return cell, f'{ref["build"]} ({ref["scale"]}): {ref["verdict"]}'
 
     def _repr_html_(self) -> str:
         from .compare import NOT_REPRODUCED
@@ -207,6 +232,11 @@ class ScorecardTable:
         esc = html.escape
         across = any(r.across_runs for r in self.rows)  # the last column only where some row reads the runs
         head = "".join(f"<th>{esc(h)}</th>" for h in self.HEADER[:None if across else -1])
+        if self.reference is not None:
+            from .reference import label
+
+            stale = f'<br><span class="sbotlab-stale">{esc(STALE_NOTE)}</span>' if self.stale else ""
+            head += f"<th>{esc(label(self.reference)['column'])}{stale}</th>"
         body = []
         for r in self.rows:
             kind = r.verdict.status.split(" at ")[0].replace(" ", "-")
@@ -227,17 +257,20 @@ class ScorecardTable:
             claim = (f'{esc(r.claim)}<br><small><a href="{esc(r.chapter)}.html">'
                      f'{esc(CHAPTER_TITLES.get(r.chapter, r.chapter))}</a></small>')
             cells = (claim, esc(r.paper), esc(r.build), esc(r.scale), verdict) + ((esc(r.across_runs),) if across else ())
+            if self.reference is not None:
+                cells += (self._reference_cell(r.claim)[0],)
             body.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
         return (f'<table class="table sbotlab-table sbotlab-scorecard"><thead><tr>{head}</tr></thead>'
                 f'<tbody>{"".join(body)}</tbody></table>')
 
     def to_markdown(self) -> str:
-        lines = ["| " + " | ".join(self.HEADER) + " |", "|" + "---|" * len(self.HEADER)]
+        header = list(self.HEADER) + ([self._reference_header()] if self.reference is not None else [])
+        lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
         for r in self.rows:
-            lines.append("| " + " | ".join(str(c).replace("|", "\\|") for c in
-                                           (f"{r.claim} ({r.chapter})", r.paper, r.build, r.scale, r.verdict,
-                                            r.across_runs))
-                         + " |")
+            cells = [f"{r.claim} ({r.chapter})", r.paper, r.build, r.scale, r.verdict, r.across_runs]
+            if self.reference is not None:
+                cells.append(self._reference_cell(r.claim)[1])
+            lines.append("| " + " | ".join(str(c).replace("|", "\\|") for c in cells) + " |")
         return "\n".join(lines)
 
     def __str__(self) -> str:
@@ -255,12 +288,56 @@ CHAPTER_TITLES = {
     "robot_tests": "Robot-test protocol (Table 1)",
 }
 
+STALE_NOTE = "stale: the code that decides results has changed since this reference build"
 
-def scorecard_table(rows) -> None:
-    """Display the scorecard (rows from :func:`sbotlab.compare.scorecard`)."""
+
+def reference_record(root=None):
+    """The committed reference record under the project root (``reference/paper/reference.json``), or None."""
+    from .reference import find
+
+    return find(root or find_root())
+
+
+def reference_note(record) -> None:
+    """What the reference column shows: which build, its controller, whether it is stale, and the engine check."""
+    if record is None:
+        note("No reference build is committed yet. `sbotlab reference write data/paper` writes one from a "
+             f"finished paper-scale build to `reference/paper/reference.json`; every book then shows its values "
+             "beside its own.")
+        return
+    from .reference import engine_reproduces, is_stale, label
+
+    lab, p, c = label(record), record["provenance"], record["controller"]
+    runs = record["runs"]
+    reached = sum(r["reached_F100"] for r in runs)
+    cpu_h = sum(s["cpu_s"] for s in record["stages"].values()) / 3600
+    text = (f"**Reference build** (the last column): the {lab['scale']} scale, commit `{lab['commit']}`, its "
+            f"datasets written {p['built'].replace('T', ' ').replace('+00:00', ' UTC')} on {p['machine']}, {cpu_h:.1f} CPU-hours in all; {reached} of {len(runs)} runs reached "
+            f"F = 100. Its controller, the reference controller, is run {c['run']}, generation {c['generation']:,} "
+            f"(mean fitness {c['mean_fitness']:.1f} in selection).")
+    if is_stale(record):
+        text += (f" <span class=\"sbotlab-stale\">{STALE_NOTE}.</span> "
+                 + ("The current engine still gives the reference controller's "
+                    f"{c['engine_check']['n_trials']} engine-check trials bit for bit, so its simulations are "
+                    "unchanged; the analyses may not be." if engine_reproduces(record) else
+                    "The current engine no longer gives the reference controller's engine-check trials bit for "
+                    "bit: every reference value may differ from what this code would produce."))
+    else:
+        text += " The code that decides results is the one that made it."
+    note(text)
+
+
+def scorecard_table(rows, reference="committed") -> None:
+    """Display the scorecard (rows from :func:`sbotlab.compare.scorecard`).
+
+    ``reference``: a reference record to show beside this build, ``"committed"`` (the default) for the
+    project's committed record where there is one, or None for no reference column.
+    """
     from IPython.display import display
 
-    display(ScorecardTable(rows))
+    if isinstance(reference, str) and reference == "committed":
+        reference = reference_record()
+    display(ScorecardTable(rows, reference=reference))
 
 
 def show_figure(fig, caption: str, scale_line: str = "") -> None:

@@ -74,6 +74,8 @@ COMMANDS = {
     "digest": ("sbotlab.book:digest_arguments", "content digests of datasets (compare two runs bitwise)"),
     "check": ("sbotlab.datacheck:check_arguments",
               "read every dataset of a data folder against its contract; list the damaged ones and how to rebuild each"),
+    "reference": ("sbotlab.reference:reference_arguments",
+                  "write the reference record of a finished build (reference/paper/), or check one"),
     "estimate": ("sbotlab.estimate:estimate_arguments",
                  "measure a short sample of each stage and project the wall time of a scale"),
 }

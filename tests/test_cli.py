@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 import argparse
+import re
+from pathlib import Path
 
 import pytest
 
@@ -25,14 +27,15 @@ def test_a_misspelt_entry_is_an_import_error():
         cli.resolve("sbotlab.demo:nosuch_arguments")
 
 
-def test_the_commands_are_the_documented_ones():
-    # Removing or renaming a command is a visible change: the workflow's rules call these names.
-    assert list(cli.COMMANDS) == [
-        "demo", "evolve", "evolution-combine", "select-chunk", "select-merge", "race-sample", "posteval",
-        "snapshots", "noise-sweep", "noise-breakdown", "traces", "phases",
-        "robot-tests", "scalability", "pool-roles", "run-findings", "role-map", "variants-summary", "figure",
-        "book-execute", "book-build", "digest", "check", "estimate",
-    ]
+def test_every_command_a_rule_calls_exists_and_every_command_is_documented():
+    # The workflow's rules call commands by name: a renamed command must fail here, not in a build.
+    root = Path(__file__).resolve().parents[1]
+    called = {m for f in (root / "workflow").rglob("*.smk")
+              for m in re.findall(r"\{params\.sbotlab\} ([a-z][a-z-]*)", f.read_text())}
+    assert called and called <= set(cli.COMMANDS), sorted(called - set(cli.COMMANDS))
+    docs = (root / "docs" / "cli.md").read_text()
+    undocumented = [name for name in cli.COMMANDS if f"`{name}`" not in docs]
+    assert not undocumented, f"commands missing from docs/cli.md: {undocumented}"
 
 
 def test_only_the_chosen_command_is_configured():

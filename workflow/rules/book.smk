@@ -10,11 +10,15 @@
 # book/ and the executed notebooks in book/_executed/<scale>/ (the defaults of
 # `python -m sbotlab.book build`).
 from sbotlab import book_dag  # imports no JAX, so DAG parsing stays fast
+from sbotlab.reference import RECORD as REFERENCE_RECORD
 
 BOOK_SRC = "book"
 BOOK_PAGES = book_dag.chapters(BOOK_SRC)  # {page: is_notebook}, in _toc.yml order
 BOOK_EXECUTED = f"{BOOK_SRC}/_executed/{SCALE}"
 BOOK_HTML = f"{BOOK_SRC}/_build/{SCALE}/html"
+# The committed reference build's record, where there is one: every chapter that
+# compares with the paper shows it beside this build's values.
+REFERENCE_INPUT = [str(REFERENCE_RECORD)] if REFERENCE_RECORD.exists() else []
 
 
 rule book_engine_speed:
@@ -41,7 +45,7 @@ rule book_engine_speed:
 rule book_notebook:
     input:
         notebook=f"{BOOK_SRC}/{{chapter}}.md",
-        data=lambda wc: book_dag.notebook_inputs(f"{BOOK_SRC}/{wc.chapter}.md", DATA, FIGURES),
+        data=lambda wc: book_dag.notebook_inputs(f"{BOOK_SRC}/{wc.chapter}.md", DATA, FIGURES) + REFERENCE_INPUT,
     output:
         f"{BOOK_EXECUTED}/{{chapter}}.ipynb",
     log:
