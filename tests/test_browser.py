@@ -257,12 +257,38 @@ def test_no_page_shows_an_error_output(rendered):
     assert not problems, "\n".join(problems)
 
 
+# The verdicts' colours in book/_static/sbotlab.css, as a browser paints the words.
+VERDICT_RGB = {"reproduced": (0x1A, 0x7F, 0x37), "not-reproduced": (0xB3, 0x26, 0x1E)}
+
+
+def colour_pixels(png: Path, rgb, tolerance: float = 40.0) -> int:
+    """How many pixels of ``png`` lie within ``tolerance`` (RGB distance) of ``rgb``."""
+    import numpy as np
+    from PIL import Image
+
+    px = np.asarray(Image.open(png).convert("RGB"), dtype=float)
+    return int((np.linalg.norm(px - np.asarray(rgb, float), axis=-1) < tolerance).sum())
+
+
+def ink_share(png: Path) -> float:
+    """The share of pixels that are not near-white: text, tables and figures."""
+    import numpy as np
+    from PIL import Image
+
+    return float((np.asarray(Image.open(png).convert("L")) < 200).mean())
+
+
 @pytest.mark.slow
 def test_screenshots_of_the_scorecard_and_the_model_page(chromium, built_html):
     out_dir = built_html.parent / "screenshots"
     for name in SCREENSHOTS:
         png = screenshot(chromium, built_html / f"{name}.html", out_dir / f"{name}.png")
-        assert png.stat().st_size > 20_000, f"{png} looks blank"
+        assert 0.01 < ink_share(png) < 0.6, f"{png} looks blank or solid (ink on {ink_share(png):.1%} of it)"
+    # Each verdict the scorecard's page holds is painted in its colour (the stylesheet reached the browser).
+    page = (built_html / "scorecard.html").read_text(encoding="utf-8")
+    for verdict, rgb in VERDICT_RGB.items():
+        if f'sbotlab-verdict {verdict}"' in page:
+            assert colour_pixels(out_dir / "scorecard.png", rgb) >= 20, f"no {verdict} verdict painted in its colour"
     # A book built in a temporary clean copy is deleted with it: keep its screenshots where a reader looks.
     kept = REPO / "book" / "_build" / built_html.parent.name / "screenshots"
     if out_dir.resolve() != kept.resolve():

@@ -28,4 +28,6 @@ def test_a_test_without_the_slow_marker_cannot_start_one():
 
 @pytest.mark.slow
 def test_a_slow_test_can():
-    assert subprocess.run([sys.executable, "-m", "sbotlab", "--help"], capture_output=True).returncode == 0
+    # The guard lets a slow test through to the real command line: its help lists the pipeline's commands.
+    proc = subprocess.run([sys.executable, "-m", "sbotlab", "--help"], capture_output=True, text=True)
+    assert proc.returncode == 0 and "evolve" in proc.stdout and "posteval" in proc.stdout
