@@ -34,15 +34,27 @@ rule workflow_config:
 ALL_TARGETS = []
 
 
-include: "workflow/rules/evolution.smk"
-include: "workflow/rules/selection.smk"
+if CHOSEN == "evolved":
+
+    include: "workflow/rules/evolution.smk"
+    include: "workflow/rules/selection.smk"
+
+else:  # the reference build's controller, read from its record: no evolution, no selection
+
+    include: "workflow/rules/reference.smk"
+
+
 include: "workflow/rules/posteval.smk"
 include: "workflow/rules/noise.smk"
 include: "workflow/rules/phases.smk"
 include: "workflow/rules/robot_tests.smk"
 include: "workflow/rules/scalability.smk"
 include: "workflow/rules/findings.smk"
-include: "workflow/rules/variants.smk"
+if CHOSEN == "evolved":  # the variants re-run evolution
+
+    include: "workflow/rules/variants.smk"
+
+
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/book.smk"
 

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import sys
 
-from .book_dag import BOOK_DIR
+from .book_dag import BOOK_DIR, TOC
 from .book_run import CELL_TIMEOUT_S, build, execute
 
 
@@ -38,7 +38,7 @@ def _run_execute(args) -> int:
 
 def _run_build(args) -> int:
     try:
-        out = build(args.scale, args.out, book_dir=args.book, executed_dir=args.executed)
+        out = build(args.scale, args.out, book_dir=args.book, executed_dir=args.executed, toc=args.toc)
     except Exception as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
@@ -68,6 +68,7 @@ def build_arguments(p):
     p.add_argument("--out", required=True, help="HTML folder to write (book/_build/<scale>/html)")
     p.add_argument("--book", default=BOOK_DIR, help="book sources (default: book)")
     p.add_argument("--executed", default=None, help="executed notebooks (default: book/_executed/<scale>)")
+    p.add_argument("--toc", default=TOC, help=f"the table of contents in --book that lists the pages (default {TOC})")
     return _run_build
 
 

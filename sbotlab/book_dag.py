@@ -19,6 +19,10 @@ from pathlib import Path
 import yaml
 
 BOOK_DIR = "book"
+TOC = "_toc.yml"  # the book of a build that evolves its controller
+# The book of a build that analyses the reference controller (chosen: reference): no evolution, no
+# selection, so only the chapters on the stages after selection, under a root page of their own.
+REFERENCE_TOC = "_toc_reference.yml"
 
 
 def front_matter(path) -> dict:
@@ -98,13 +102,13 @@ def toc_files(toc_path) -> list[str]:
     return unique
 
 
-def chapters(book_dir=BOOK_DIR) -> dict[str, bool]:
-    """{name: is_notebook} for every page of the table of contents."""
+def chapters(book_dir=BOOK_DIR, toc: str = TOC) -> dict[str, bool]:
+    """{name: is_notebook} for every page of the table of contents ``book_dir/toc``."""
     book_dir = Path(book_dir)
     pages = {}
-    for name in toc_files(book_dir / "_toc.yml"):
+    for name in toc_files(book_dir / toc):
         src = book_dir / f"{name}.md"
         if not src.exists():
-            raise FileNotFoundError(f"{book_dir / '_toc.yml'} lists {name!r} but {src} does not exist")
+            raise FileNotFoundError(f"{book_dir / toc} lists {name!r} but {src} does not exist")
         pages[name] = is_notebook(src)
     return pages

@@ -7,7 +7,9 @@ output or a traceback.  The commands are in ``sbotlab.book``.
 """
 from __future__ import annotations
 
+import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -16,7 +18,7 @@ from pathlib import Path
 
 import yaml
 
-from .book_dag import BOOK_DIR, chapters, is_notebook
+from .book_dag import BOOK_DIR, TOC, chapters, is_notebook
 from .chapter import ROOT_ENV, SCALE_ENV
 
 CELL_TIMEOUT_S = 1800
@@ -85,8 +87,49 @@ def _jupyter_book_cmd() -> list[str]:
     return [str(exe)] if exe.exists() else ["jupyter-book"]
 
 
-def stage(book_dir, executed_dir, stage_dir, scale: str) -> Path:
-    """Assemble the sources of one scale's book: executed notebooks, plain pages, config, toc, assets."""
+_DOC_ROLE = re.compile(r"\{doc\}`(?:([^`<]*?)\s*<([^`>]+)>|([^`<>]+))`")
+
+
+def unlink_missing(text: str, missing) -> str:
+    """``text`` with each ``{doc}`` link to a page in ``missing`` turned into its plain words.
+
+    A book of fewer chapters (another table of contents) keeps the prose of the chapters it holds; a
+    link to a chapter it lacks would be a broken reference, which the build treats as an error.
+    """
+    def plain(m):
+        target = (m.group(2) or m.group(3)).strip()
+        if target.lstrip("/") not in missing:
+            return m.group(0)
+        return (m.group(1) or "").strip() or f"the chapter '{target}'"
+
+    return _DOC_ROLE.sub(plain, text)
+
+
+def _copy_unlinked(src: Path, target: Path, missing) -> None:
+    """Copy a page (.md) or an executed notebook (.ipynb), with links to ``missing`` pages made plain."""
+    if not missing:
+        shutil.copy2(src, target)
+        return
+    if src.suffix == ".ipynb":
+        nb = json.loads(src.read_text(encoding="utf-8"))
+        join = lambda t: "".join(t) if isinstance(t, list) else t  # noqa: E731
+        for cell in nb.get("cells", []):
+            if cell.get("cell_type") == "markdown":
+                cell["source"] = unlink_missing(join(cell["source"]), missing)
+            for out in cell.get("outputs", []):  # markdown a cell displays is parsed as the book's own
+                if "text/markdown" in out.get("data", {}):
+                    out["data"]["text/markdown"] = unlink_missing(join(out["data"]["text/markdown"]), missing)
+        target.write_text(json.dumps(nb, indent=1), encoding="utf-8")
+    else:
+        target.write_text(unlink_missing(src.read_text(encoding="utf-8"), missing), encoding="utf-8")
+
+
+def stage(book_dir, executed_dir, stage_dir, scale: str, toc: str = TOC) -> Path:
+    """Assemble the sources of one scale's book: executed notebooks, plain pages, config, toc, assets.
+
+    ``toc`` is the table of contents in ``book_dir`` that lists its pages (book_dag.TOC, or REFERENCE_TOC);
+    in a book of fewer pages than the full one, links to the pages it lacks become plain words.
+    """
     book_dir, executed_dir, stage_dir = Path(book_dir), Path(executed_dir), Path(stage_dir)
     if stage_dir.exists():
         shutil.rmtree(stage_dir)
@@ -95,17 +138,19 @@ def stage(book_dir, executed_dir, stage_dir, scale: str) -> Path:
     cfg["title"] = f"{cfg.get('title', 'sbotlab')} (scale: {scale})"
     cfg.setdefault("execute", {})["execute_notebooks"] = "off"
     (stage_dir / "_config.yml").write_text(yaml.safe_dump(cfg, sort_keys=False), encoding="utf-8")
-    shutil.copy2(book_dir / "_toc.yml", stage_dir / "_toc.yml")
-    for name, notebook in chapters(book_dir).items():
+    shutil.copy2(book_dir / toc, stage_dir / "_toc.yml")
+    pages = chapters(book_dir, toc)
+    missing = set(chapters(book_dir)) - set(pages) if toc != TOC else set()
+    for name, notebook in pages.items():
         target = stage_dir / name
         target.parent.mkdir(parents=True, exist_ok=True)
         if notebook:
             executed = executed_dir / f"{name}.ipynb"
             if not executed.exists():
                 raise FileNotFoundError(f"executed notebook missing: {executed} (run the workflow first)")
-            shutil.copy2(executed, target.with_suffix(".ipynb"))
+            _copy_unlinked(executed, target.with_suffix(".ipynb"), missing)
         else:
-            shutil.copy2(book_dir / f"{name}.md", target.with_suffix(".md"))
+            _copy_unlinked(book_dir / f"{name}.md", target.with_suffix(".md"), missing)
     for extra in ("_static", "images"):
         if (book_dir / extra).is_dir():
             shutil.copytree(book_dir / extra, stage_dir / extra)
@@ -123,7 +168,7 @@ def find_errors(html_dir) -> list[str]:
     return problems
 
 
-def build(scale: str, out, book_dir=BOOK_DIR, executed_dir=None) -> Path:
+def build(scale: str, out, book_dir=BOOK_DIR, executed_dir=None, toc: str = TOC) -> Path:
     """Build the HTML of one scale's book into ``out`` (a folder), replacing it only when complete."""
     book_dir = Path(book_dir)
     out = Path(out)
@@ -131,7 +176,7 @@ def build(scale: str, out, book_dir=BOOK_DIR, executed_dir=None) -> Path:
     out.parent.mkdir(parents=True, exist_ok=True)
     work = Path(tempfile.mkdtemp(prefix=".book.", dir=out.parent))
     try:
-        src = stage(book_dir, executed_dir, work / "src", scale)
+        src = stage(book_dir, executed_dir, work / "src", scale, toc)
         cmd = _jupyter_book_cmd() + ["build", str(src), "--path-output", str(work), "--builder", "html",
                                      "--warningiserror", "--keep-going", "--all"]
         print("+", " ".join(cmd), flush=True)

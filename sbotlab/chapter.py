@@ -305,18 +305,20 @@ def reference_note(record) -> None:
              f"finished paper-scale build to `reference/paper/reference.json`; every book then shows its values "
              "beside its own.")
         return
-    from .reference import engine_reproduces, is_stale, label
+    from .reference import changed_parts, engine_reproduces, is_stale, label
 
     lab, p, c = label(record), record["provenance"], record["controller"]
     runs = record["runs"]
     reached = sum(r["reached_F100"] for r in runs)
     cpu_h = sum(s["cpu_s"] for s in record["stages"].values()) / 3600
-    text = (f"**Reference build** (the last column): the {lab['scale']} scale, commit `{lab['commit']}`, its "
-            f"datasets written {p['built'].replace('T', ' ').replace('+00:00', ' UTC')} on {p['machine']}, {cpu_h:.1f} CPU-hours in all; {reached} of {len(runs)} runs reached "
-            f"F = 100. Its controller, the reference controller, is run {c['run']}, generation {c['generation']:,} "
+    written = p["built"].replace("T", " ").replace("+00:00", " UTC")
+    text = (f"**Reference build** (the last column of every scorecard table): the {lab['scale']} scale, commit "
+            f"`{lab['commit']}`, its datasets written {written} on {p['machine']}, {cpu_h:.1f} CPU-hours in all; "
+            f"{reached} of {len(runs)} runs reached F = 100. Its controller, the reference controller, is run {c['run']}, generation {c['generation']:,} "
             f"(mean fitness {c['mean_fitness']:.1f} in selection).")
     if is_stale(record):
-        text += (f" <span class=\"sbotlab-stale\">{STALE_NOTE}.</span> "
+        text += (f" <span class=\"sbotlab-stale\">{STALE_NOTE}</span>: {' and '.join(changed_parts(record))} "
+                 "changed. "
                  + ("The current engine still gives the reference controller's "
                     f"{c['engine_check']['n_trials']} engine-check trials bit for bit, so its simulations are "
                     "unchanged; the analyses may not be." if engine_reproduces(record) else
@@ -397,6 +399,12 @@ def controller(ctx: Context) -> dict:
 def controller_note(ctx: Context) -> dict:
     """Display which controller a chapter studies; returns :func:`controller`'s dict."""
     c = controller(ctx)
+    if ctx.config.get("chosen") == "reference":
+        sel = ctx.open("selection.nc")
+        note(f"**Controller:** {sel.attrs['selection_rule']}: run {c['run']}, generation {c['generation']:,}. "
+             "This build ran no evolution or selection of its own (`chosen: reference`); it analyses that "
+             "controller with this scale's settings.")
+        return c
     text = f"**Controller:** run {c['run']}, generation {c['generation']:,}"
     if c["fallback"]:
         text += (" — chosen by the fallback rule, because no run of this build reached F = 100 (the paper's "

@@ -23,6 +23,9 @@ from pathlib import Path
 import yaml
 
 SCALES = ("test", "quick", "paper")
+# Which controller the stages after selection analyse: the one this build evolves and selects, or the
+# committed reference build's (reference/paper/reference.json), with no evolution or selection run.
+CHOSEN = ("evolved", "reference")
 ROOT = Path(__file__).resolve().parents[1]
 SCHEMA_PATH = ROOT / "workflow" / "schemas" / "config.schema.yaml"
 
@@ -133,6 +136,17 @@ def check(config: dict) -> dict:
     if problems:
         raise ConfigError("invalid config: " + "; ".join(problems))
     return config
+
+
+def chosen(config: dict) -> str:
+    """``config``'s ``chosen`` ('evolved' where it names none: the default of config/config.yaml)."""
+    return config.get("chosen", CHOSEN[0])
+
+
+def build_name(config: dict) -> str:
+    """The folder name of this build's outputs (data/, figures/, logs/, benchmarks/, the book): the scale,
+    with '-reference' when it analyses the reference controller, so the two never overwrite each other."""
+    return config["scale"] if chosen(config) == "evolved" else f"{config['scale']}-reference"
 
 
 def _schema() -> dict:

@@ -393,6 +393,8 @@ SELECTION = Contract(
     attrs={**_SELECTION_SETTINGS, "selection_rule": "str", "members_dropped": "int", "member_trials_evaluated": "int",
            "seconds_per_trial": "float", "paper_scale_estimate_core_hours": "float",
            "paper_scale_estimate_note": "str"},
+    # written by `sbotlab reference selection` (chosen: reference): the record the controller was read from
+    optional_attrs={"reference_record": "str"},
 )
 
 POSTEVAL = Contract(

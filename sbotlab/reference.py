@@ -38,13 +38,15 @@ RECORD = Path("reference") / "paper" / "reference.json"
 MAX_BYTES = 1_000_000
 
 PACKAGE = Path(__file__).resolve().parent
-# The code whose change can change a result: the engine, the GA, the stages and analyses, the paper's
-# constants.  Plots, the book, the command line and the tools are left out: they only show results.
-RESULT_CODE = (
+# The code whose change can change a result, in two parts: the simulator and the GA with the paper's
+# constants, which decide every trial and so evolution; and the settings, stages and analyses after it.
+# Plots, the book, the command line and the tools are left out: they only show results.
+ENGINE_CODE = (
     "_jaxsetup.py", "_xla.py", "ctrnn.py", "evaluate.py", "fitness.py", "orientations.py", "paper.py",
-    "protocol.py", "seeds.py", "sensors.py", "swarm.py", "world.py", "ga.py", "evolve.py", "config.py",
-    "stages.py", "analyses/*.py",
+    "protocol.py", "seeds.py", "sensors.py", "swarm.py", "world.py", "ga.py", "evolve.py",
 )
+ANALYSIS_CODE = ("config.py", "stages.py", "analyses/*.py")
+RESULT_CODE = ENGINE_CODE + ANALYSIS_CODE
 
 # Trials of the engine check: Theta_4, 4 repeats each, the paper's noise, a seed of its own.
 CHECK_THETA, CHECK_REPEATS, CHECK_SEED = 4, 4, 20261222
@@ -54,9 +56,9 @@ class ReferenceError(DatasetError):
     """A reference record that is missing, unreadable or does not match :data:`FIELDS`."""
 
 
-def _result_files(names) -> list[str]:
-    """The paths (relative to the package) among ``names`` that :data:`RESULT_CODE` covers, sorted."""
-    return sorted(n for n in names if any(fnmatch.fnmatchcase(n, pattern) for pattern in RESULT_CODE))
+def _result_files(names, patterns=RESULT_CODE) -> list[str]:
+    """The paths (relative to the package) among ``names`` that ``patterns`` cover, sorted."""
+    return sorted(n for n in names if any(fnmatch.fnmatchcase(n, pattern) for pattern in patterns))
 
 
 def _digest(files: dict[str, bytes]) -> str:
@@ -66,13 +68,13 @@ def _digest(files: dict[str, bytes]) -> str:
     return h.hexdigest()
 
 
-def code_digest(package: Path = PACKAGE) -> str:
-    """SHA-256 over the result-deciding modules (:data:`RESULT_CODE`) as they are in ``package``: path and bytes."""
+def code_digest(package: Path = PACKAGE, patterns=RESULT_CODE) -> str:
+    """SHA-256 over the modules ``patterns`` cover (the result-deciding code) as they are in ``package``."""
     names = [p.relative_to(package).as_posix() for p in package.rglob("*.py")]
-    return _digest({name: (package / name).read_bytes() for name in _result_files(names)})
+    return _digest({name: (package / name).read_bytes() for name in _result_files(names, patterns)})
 
 
-def commit_code_digest(commit: str, package: Path = PACKAGE) -> str | None:
+def commit_code_digest(commit: str, package: Path = PACKAGE, patterns=RESULT_CODE) -> str | None:
     """:func:`code_digest` of the package as it was at ``commit`` (from git); None where git cannot tell."""
     import subprocess
 
@@ -89,7 +91,7 @@ def commit_code_digest(commit: str, package: Path = PACKAGE) -> str | None:
         return None
     names = [n[len(where):] for n in listed.stdout.splitlines() if n.endswith(".py")]
     files = {}
-    for name in _result_files(names):
+    for name in _result_files(names, patterns):
         shown = subprocess.run(["git", "show", f"{commit}:{where}{name}"], cwd=root, capture_output=True)
         if shown.returncode != 0:
             return None
@@ -132,6 +134,8 @@ FIELDS = {
         "sbotlab_version": (str, "the package version"),
         "config_digest": (str, "SHA-256 of the build's resolved config"),
         "code_digest": (str, "SHA-256 of the result-deciding code (sbotlab.reference.RESULT_CODE) that made the build"),
+        "engine_code_digest": (str, "the same over the engine and GA alone (sbotlab.reference.ENGINE_CODE)"),
+        "analysis_code_digest": (str, "the same over the settings, stages and analyses (ANALYSIS_CODE)"),
         "code_digest_from": (str, "where that code was read: the build's commit, or this working tree"),
     }, "where the record comes from"),
     "config": (dict, "the build's resolved config"),
@@ -223,6 +227,17 @@ def is_stale(record: dict, package: Path = PACKAGE) -> bool:
     return record["provenance"]["code_digest"] != code_digest(package)
 
 
+# The parts of the result-deciding code, each with its own digest in a record's provenance.
+CODE_PARTS = {"engine_code_digest": ("the engine and GA", ENGINE_CODE),
+              "analysis_code_digest": ("the settings, stages and analyses", ANALYSIS_CODE)}
+
+
+def changed_parts(record: dict, package: Path = PACKAGE) -> list[str]:
+    """Which parts of the result-deciding code changed since the record's build (empty: none)."""
+    p = record["provenance"]
+    return [name for key, (name, patterns) in CODE_PARTS.items() if p[key] != code_digest(package, patterns)]
+
+
 def label(record: dict) -> dict:
     """How the book names a record: its scale, the date its build ended, its commit, and the column's heading."""
     built = record["provenance"]["built"]
@@ -287,11 +302,13 @@ def _run_findings(data: Path) -> list[dict]:
 
 
 def _build_code_digest(commit: str) -> dict:
-    """The code digest of the build's commit where git has it; else this working tree's, and that said."""
+    """The code digests of the build's commit where git has it; else this working tree's, and that said."""
     digest = commit_code_digest(commit)
     if digest is not None:
-        return {"code_digest": digest, "code_digest_from": f"commit {commit}"}
-    return {"code_digest": code_digest(),
+        return {"code_digest": digest,
+                **{key: commit_code_digest(commit, patterns=patterns) for key, (_, patterns) in CODE_PARTS.items()},
+                "code_digest_from": f"commit {commit}"}
+    return {"code_digest": code_digest(), **{key: code_digest(patterns=patterns) for key, (_, patterns) in CODE_PARTS.items()},
             "code_digest_from": f"the working tree that wrote this record (the build's commit {commit} cannot be read "
                                 "back from git)"}
 
@@ -371,16 +388,105 @@ def write(data_dir, out, bench_dir=None) -> Path:
     return write_bytes_atomic(text.encode(), out)
 
 
+# --------------------------------------------------------------------------- analysing the reference controller
+
+
+def selection_dataset(record: dict, source: str = str(RECORD)):
+    """A selection dataset (contract SELECTION) whose chosen controller is the reference controller.
+
+    With ``chosen: reference`` it stands in for selection's output, so the stages after selection read the
+    reference controller as they read a selected one.  Its pool is that one controller, with the mean
+    fitness and success rate the reference build's selection measured; the per-duplet values were not
+    recorded and are NaN.  The evolutionary runs are the reference build's (its run table).
+    """
+    import numpy as np
+    import xarray as xr
+
+    from . import orientations
+    from .analyses.selection import _duplet_coords
+
+    c, sel, lab = record["controller"], record["controller"]["selection"], label(record)
+    theta_n = int(sel.get("theta_n", 8))
+    d = orientations.duplets(theta_n)
+    runs = record["runs"]
+    member = {"member": ("member", [0]), "run": ("member", [c["run"]]), "generation": ("member", [c["generation"]])}
+    nan_duplets = np.full((1, len(d)), np.nan)
+    n_trials = int(sel.get("n_trials", 0))
+    ds = xr.Dataset(
+        {
+            "mean_fitness": ("member", [float(c["mean_fitness"])]),
+            "success_rate": ("member", [float(c["success_rate"])]),
+            "mean_collisions": ("member", [np.nan]),
+            "duplet_mean_fitness": (("member", "duplet"), nan_duplets),
+            "duplet_success_rate": (("member", "duplet"), nan_duplets.copy()),
+            "trials_evaluated": ("member", np.array([n_trials], np.int64), {"units": "1"}),
+            "dropped_round": ("member", np.array([-1], np.int64)),
+            "chosen_genotype": ("gene", genotype(record).astype(np.float64),
+                                {"long_name": "genotype of the chosen controller: the reference controller"}),
+            "chosen_member": ((), np.int64(0)),
+            "chosen_run": ((), np.int64(c["run"]), {"long_name": "its evolutionary run in the reference build"}),
+            "chosen_generation": ((), np.int64(c["generation"]), {"long_name": "its generation"}),
+            "chosen_mean_fitness": ((), float(c["mean_fitness"])),
+            "chosen_success_rate": ((), float(c["success_rate"])),
+            "fallback_used": ((), bool(sel.get("fallback_used", False))),
+            "reached_F100": ("evolution_run", np.array([bool(r["reached_F100"]) for r in runs])),
+            "max_fitness": ("evolution_run", np.array([float(r["max_fitness"]) for r in runs])),
+            "pooled": ("evolution_run", np.isin([r["run"] for r in runs], sel.get("pooled_runs", []))),
+        },
+        coords={**member, **_duplet_coords(d), "evolution_run": ("evolution_run", np.array([r["run"] for r in runs])),
+                "gene": ("gene", np.arange(len(c["genotype"])))},
+    )
+    ds.attrs = {
+        "first_generation": int(sel.get("first_generation", 0)), "stride": int(sel.get("stride", 1)),
+        "theta_n": theta_n, "trials_per_duplet": int(sel.get("trials_per_duplet", 0)),
+        "seed": int(sel.get("seed", 0)), "noise_scale": 1.0,
+        "max_collisions": int(record["config"].get("selection", {}).get("max_collisions", 20)),
+        "chunks": 0, "method": str(sel.get("method", "")), "race_first": 0, "race_z": 0.0,
+        "n_trials": n_trials, "pool_size": int(sel.get("pool_size", 1)),
+        "fallback_used": int(bool(sel.get("fallback_used", False))),
+        "pooled_runs": np.asarray(sel.get("pooled_runs", []), np.int64),
+        "seconds_per_member": float("nan"), "machine": record["provenance"]["machine"],
+        "selection_rule": (f"the reference controller: the chosen controller of the {lab['scale']}-scale reference "
+                           f"build (commit {lab['commit']}, datasets written {record['provenance']['built']}), "
+                           f"read from {source}"),
+        "members_dropped": 0, "member_trials_evaluated": 0, "seconds_per_trial": float("nan"),
+        "paper_scale_estimate_core_hours": float("nan"),
+        "paper_scale_estimate_note": "not measured here: no selection ran (chosen: reference)",
+        "reference_record": source,
+    }
+    return ds
+
+
 def reference_arguments(parser):
-    """``sbotlab reference write DATA --out FILE`` or ``sbotlab reference check FILE``."""
-    parser.add_argument("action", choices=("write", "check"), help="write a record from a build, or check one")
-    parser.add_argument("path", help="write: the build's data folder (data/<scale>); check: the record")
-    parser.add_argument("--out", default=str(RECORD), help=f"write: the record to write (default {RECORD})")
+    """``sbotlab reference write DATA --out FILE``, ``sbotlab reference check FILE``, or
+    ``sbotlab reference selection FILE --out selection.nc`` (the reference controller as selection's output)."""
+    parser.add_argument("action", choices=("write", "check", "selection"),
+                        help="write a record from a build, check one, or write its controller as a selection dataset")
+    parser.add_argument("path", help="write: the build's data folder (data/<scale>); check, selection: the record")
+    parser.add_argument("--out", default=str(RECORD),
+                        help=f"write: the record to write (default {RECORD}); selection: the dataset to write")
+    parser.add_argument("--workflow-config", default=None, help="selection: the resolved config, for provenance")
     parser.add_argument("--benchmarks", default=None,
                         help="write: the build's benchmark folder (default benchmarks/<scale> beside data/)")
 
     def run(args):
-        if args.action == "write":
+        if args.action == "selection":
+            from . import contracts
+            from .cli import load_workflow_config, writable_output
+            from .io import write_dataset
+
+            if args.out == str(RECORD):
+                from .cli import UsageError
+
+                raise UsageError("selection needs --out, the selection dataset to write")
+            record = load(args.path)
+            out = writable_output(args.out)
+            write_dataset(selection_dataset(record, args.path), out, config=load_workflow_config(args.workflow_config),
+                          contract=contracts.SELECTION)
+            lab = label(record)
+            print(f"wrote {out}: the reference controller (run {record['controller']['run']}, generation "
+                  f"{record['controller']['generation']:,} of the {lab['scale']}-scale build {lab['commit']})")
+        elif args.action == "write":
             path = write(args.path, args.out, args.benchmarks)
             record = load(path)
             print(f"wrote {path} ({path.stat().st_size:,} bytes): scale {record['scale']}, "

@@ -423,3 +423,10 @@ def test_posteval_sample_reruns_bitwise(e2e_root):
     assert check["n"] == 24 and check["identical"] == 24, check
     text = (_html(e2e_root) / "performance.html").read_text()
     assert re.search(r"Re-run now:</strong> (\d+) of \1 post-evaluation trials reproduced bitwise", text)
+
+
+def test_a_book_of_fewer_pages_turns_links_to_the_missing_ones_into_words():
+    text = "the {doc}`scorecard <scorecard>`, {doc}`roles`, {doc}`the model <model>` and {doc}`/roles`"
+    assert book_run.unlink_missing(text, {"scorecard", "roles"}) == (
+        "the scorecard, the chapter 'roles', {doc}`the model <model>` and the chapter '/roles'")
+    assert book_run.unlink_missing(text, set()) == text

@@ -16,6 +16,8 @@ def _record(**changes) -> dict:
         "provenance": {"commit": "0123456789abcdef", "written": "2026-12-23T10:00:00+00:00",
                        "built": "2026-12-22T06:00:00+00:00 to 2026-12-22T11:00:00+00:00", "machine": "a machine",
                        "sbotlab_version": "0.1.0", "config_digest": "c" * 64, "code_digest": reference.code_digest(),
+                       "engine_code_digest": reference.code_digest(patterns=reference.ENGINE_CODE),
+                       "analysis_code_digest": reference.code_digest(patterns=reference.ANALYSIS_CODE),
                        "code_digest_from": "commit 0123456789abcdef"},
         "config": {"scale": "paper"}, "stages": {"evolve": {"jobs": 20, "cpu_s": 1.0, "wall_s": 1.0, "max_rss_mb": 1.0}},
         "scorecard": [{"claim": "runs reaching F = 100", "paper": "4 of 20 (20 %)", "build": "6 of 20 [12 %, 54 %]",
@@ -89,6 +91,13 @@ def test_the_scorecard_shows_the_reference_column_and_marks_a_stale_one():
     other = compare.Row("another claim", "", "", "", compare.Verdict(compare.REPRODUCED), "posteval")
     assert "<td>–</td>" in chapter.ScorecardTable([other], reference=current)._repr_html_()
     assert "reference build" not in chapter.ScorecardTable([row])._repr_html_()
+
+
+def test_a_stale_record_says_which_part_of_the_code_changed():
+    assert reference.changed_parts(_record()) == []
+    assert reference.changed_parts(_record(**{"provenance.analysis_code_digest": "0" * 64})) == [
+        "the settings, stages and analyses"]
+    assert reference.changed_parts(_record(**{"provenance.engine_code_digest": "0" * 64})) == ["the engine and GA"]
 
 
 def test_the_code_digest_covers_the_result_code_and_only_it(tmp_path):

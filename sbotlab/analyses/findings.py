@@ -176,12 +176,17 @@ def role_map_dataset(genotypes, labels, runs, generations, theta_n: int, distanc
     )
 
 
-def role_map_controllers(selection: xr.Dataset, evolution: xr.Dataset):
-    """(genotypes, labels, runs, generations): the chosen controller, then each run's best of its last generation."""
-    last = int(evolution.sizes["generation"]) - 1
+def role_map_controllers(selection: xr.Dataset, evolution: xr.Dataset | None):
+    """(genotypes, labels, runs, generations): the chosen controller, then each run's best of its last generation.
+
+    Without ``evolution`` (a build of the reference controller, which evolves nothing), the chosen one alone.
+    """
     genotypes = [contracts.chosen_genotype(selection)]
     labels = ["chosen"]
     runs, gens = [int(selection["chosen_run"].item())], [int(selection["chosen_generation"].item())]
+    if evolution is None:
+        return np.stack(genotypes), labels, runs, gens
+    last = int(evolution.sizes["generation"]) - 1
     for r in evolution["run"].values:
         genotypes.append(evolution["best_genotype"].sel(run=int(r)).isel(generation=last).values.astype(np.float64))
         labels.append(f"run {int(r)}")
@@ -206,7 +211,8 @@ def role_map_arguments(p):
     from .. import stages
 
     p.add_argument("--selection", required=True, help="selection.nc (the chosen controller)")
-    p.add_argument("--evolution", required=True, help="evolution.nc (each run's last best genotype)")
+    p.add_argument("--evolution", default=None,
+                   help="evolution.nc (each run's last best genotype); without it, the chosen controller alone")
     p.add_argument("--out", required=True)
     stages.add_options(p, stages.RoleMapConfig, stages.uses(stages.PostevalConfig, "theta_n", "max_collisions"))
     return _run_role_map
@@ -242,7 +248,7 @@ def _run_role_map(args):
                                           stages.uses(stages.PostevalConfig, "theta_n", "max_collisions"))
     out = writable_output(args.out)
     sel = contracts.load_selection(args.selection)
-    evo = contracts.load_evolution(args.evolution)
+    evo = contracts.load_evolution(args.evolution) if args.evolution else None
     genotypes, labels, runs, gens = role_map_controllers(sel, evo)
     ds = role_map_dataset(genotypes, labels, runs, gens, post.theta_n, rm.distance_steps, rm.offset_steps,
                           rm.noise_starts, rm.noise_repeats, rm.seed, post.max_collisions)

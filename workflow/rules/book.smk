@@ -13,9 +13,12 @@ from sbotlab import book_dag  # imports no JAX, so DAG parsing stays fast
 from sbotlab.reference import RECORD as REFERENCE_RECORD
 
 BOOK_SRC = "book"
-BOOK_PAGES = book_dag.chapters(BOOK_SRC)  # {page: is_notebook}, in _toc.yml order
-BOOK_EXECUTED = f"{BOOK_SRC}/_executed/{SCALE}"
-BOOK_HTML = f"{BOOK_SRC}/_build/{SCALE}/html"
+# The pages: every chapter, or those on the stages after selection when the build analyses the reference
+# controller (book/_toc_reference.yml).
+BOOK_TOC = book_dag.TOC if CHOSEN == "evolved" else book_dag.REFERENCE_TOC
+BOOK_PAGES = book_dag.chapters(BOOK_SRC, BOOK_TOC)  # {page: is_notebook}, in the table of contents' order
+BOOK_EXECUTED = f"{BOOK_SRC}/_executed/{BUILD}"
+BOOK_HTML = f"{BOOK_SRC}/_build/{BUILD}/html"
 # The committed reference build's record, where there is one: every chapter that
 # compares with the paper shows it beside this build's values.
 REFERENCE_INPUT = [str(REFERENCE_RECORD)] if REFERENCE_RECORD.exists() else []
@@ -54,7 +57,7 @@ rule book_notebook:
         f"{BENCH}/book/{{chapter}}.tsv"
     params:
         python=PYTHON,
-        scale=SCALE,
+        scale=BUILD,
     wildcard_constraints:
         chapter=r"[A-Za-z0-9][A-Za-z0-9_\-]*",
     threads: 1
@@ -70,7 +73,7 @@ rule book_notebook:
 rule book:
     input:
         config=f"{BOOK_SRC}/_config.yml",
-        toc=f"{BOOK_SRC}/_toc.yml",
+        toc=f"{BOOK_SRC}/{BOOK_TOC}",
         notebooks=[f"{BOOK_EXECUTED}/{page}.ipynb" for page, notebook in BOOK_PAGES.items() if notebook],
         pages=[f"{BOOK_SRC}/{page}.md" for page, notebook in BOOK_PAGES.items() if not notebook],
         static=sorted(str(p) for p in Path(BOOK_SRC, "_static").glob("*") if p.is_file()),  # CSS, JS
@@ -82,7 +85,8 @@ rule book:
         f"{BENCH}/book/build.tsv"
     params:
         python=PYTHON,
-        scale=SCALE,
+        scale=BUILD,
+        toc=BOOK_TOC,
     threads: 1
     conda:
         conda_env
@@ -90,7 +94,7 @@ rule book:
         runtime=20,
         mem_mb=4000,
     shell:
-        "{params.python} -m sbotlab.book build --scale {params.scale} --out {output} > {log} 2>&1"
+        "{params.python} -m sbotlab.book build --scale {params.scale} --toc {params.toc} --out {output} > {log} 2>&1"
 
 
 ALL_TARGETS.append(BOOK_HTML)

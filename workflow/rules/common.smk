@@ -15,6 +15,8 @@ from types import SimpleNamespace
 from snakemake.exceptions import WorkflowError
 
 from sbotlab.config import BATCH_EVOLUTION_KEYS
+from sbotlab.config import build_name
+from sbotlab.config import chosen as chosen_controller
 from sbotlab.config import check as check_config
 from sbotlab.config import checkpoint_tag
 from sbotlab.config import resolve as resolve_config
@@ -35,7 +37,19 @@ check_config(config)  # cross-field checks: before any job starts, like the sche
 clear_stale_lock()
 
 SCALE = config["scale"]
-DATA = f"data/{SCALE}"
+# 'evolved': this build evolves and selects its controller; 'reference': the stages after selection
+# analyse the committed reference build's controller, and evolution and selection do not run.
+CHOSEN = chosen_controller(config)
+BUILD = build_name(config)  # the outputs' folder name: the scale, or '<scale>-reference'
+DATA = f"data/{BUILD}"
+if CHOSEN == "reference":
+    from sbotlab import reference as _reference
+
+    REFERENCE_RECORD = str(_reference.RECORD)
+    try:  # a missing or damaged record stops the workflow before any job starts
+        _reference.load(REFERENCE_RECORD)
+    except _reference.ReferenceError as _exc:
+        raise WorkflowError(f"chosen: reference needs the reference build's record: {_exc}")
 
 # No job may read a damaged dataset (truncated, or breaking its contract), and Snakemake must not
 # delete the outputs of the jobs it would rerun around it: stop before planning any, naming each
@@ -44,9 +58,9 @@ if not (workflow.remote_exec or workflow.subprocess_exec):
     _damaged = workflow_stop(DATA)
     if _damaged:
         raise WorkflowError(_damaged)
-FIGURES = f"figures/{SCALE}"
-LOGS = f"logs/{SCALE}"
-BENCH = f"benchmarks/{SCALE}"
+FIGURES = f"figures/{BUILD}"
+LOGS = f"logs/{BUILD}"
+BENCH = f"benchmarks/{BUILD}"
 # Jobs find `python` on PATH: the environment running snakemake, or the rule's
 # conda environment under --sdm conda.  No absolute path goes into a rule's
 # params, so the same checkout reached through another path (a symlink, a

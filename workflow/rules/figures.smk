@@ -56,4 +56,9 @@ rule animation:
         "--workflow-config {params.config_json} > {log} 2>&1"
 
 
-ALL_TARGETS += [f"{FIGURES}/{name}" for figure in _figures.ids() for name in _figures.output_files(figure)]
+# Every figure whose datasets this build makes: all of them, unless it analyses the reference controller
+# (no evolution, no selection pool: its selection.nc holds the one controller).
+_MADE = {Path(f).name for f in every_named_file() if f.startswith(f"{DATA}/")} - (
+    {"selection.nc"} if CHOSEN == "reference" else set())
+FIGURES_MADE = [f for f in _figures.ids() if all(Path(p).name in _MADE for p in _figures.dataset_paths(f, DATA))]
+ALL_TARGETS += [f"{FIGURES}/{name}" for figure in FIGURES_MADE for name in _figures.output_files(figure)]

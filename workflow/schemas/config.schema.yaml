@@ -45,6 +45,10 @@ properties:
     type: string
     enum: [test, quick, paper]
     description: which config/scales/<scale>.yaml supplies the defaults
+  chosen:
+    type: string
+    enum: [evolved, reference]
+    description: "the controller the stages after selection analyse: evolved and selected here, or the committed reference build's"
   evolution:
     type: object
     additionalProperties: false

@@ -1,0 +1,77 @@
+"""`chosen: reference`: the stages after selection analyse the committed reference controller, with no evolution."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import copy_worktree, snakemake
+from sbotlab import book_dag, config, contracts, reference, reproducibility
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def test_a_reference_build_has_a_folder_of_its_own():
+    assert config.build_name({"scale": "quick"}) == "quick"
+    assert config.build_name({"scale": "quick", "chosen": "evolved"}) == "quick"
+    assert config.build_name({"scale": "quick", "chosen": "reference"}) == "quick-reference"
+
+
+def test_the_schema_names_a_bad_choice():
+    cfg = config.resolve({"scale": "test", "chosen": "mine"}, scales_dir=REPO / "config" / "scales")
+    with pytest.raises(config.ConfigError, match="chosen"):
+        config.validate(cfg)
+
+
+def test_the_reference_book_is_the_full_books_chapters_after_selection_under_its_own_root():
+    full = book_dag.chapters(REPO / "book")
+    ref = book_dag.chapters(REPO / "book", book_dag.REFERENCE_TOC)
+    assert next(iter(ref)) == "reference" and ref["reference"]
+    assert set(ref) - {"reference"} <= set(full)
+    # none of its chapters reads what only evolution and selection make
+    for name in ref:
+        read = set(book_dag.notebook_datasets(REPO / "book" / f"{name}.md")) if ref[name] else set()
+        assert not read & {"evolution.nc", "run_findings.nc", "race_sample.nc", "pool_roles.nc",
+                           "variants_summary.nc"}, (name, read)
+
+
+@pytest.mark.slow
+def test_without_a_record_the_workflow_stops_before_any_job(tmp_path):
+    root = copy_worktree(tmp_path / "repo")
+    (root / reference.RECORD).unlink(missing_ok=True)
+    proc = snakemake(root, "-n", "--config", "scale=test", "chosen=reference", timeout=300, check=False)
+    assert proc.returncode != 0
+    assert "chosen: reference needs the reference build's record" in proc.stdout + proc.stderr
+
+
+@pytest.mark.slow
+def test_the_stages_after_selection_run_on_the_reference_controller(e2e_root, tmp_path):
+    root = copy_worktree(tmp_path / "repo")
+    record = root / reference.RECORD
+    record.parent.mkdir(parents=True, exist_ok=True)
+    reference.write(e2e_root / "data" / "test", record, e2e_root / "benchmarks" / "test")
+    # A controller that is not the test build's own, so the check below can tell them apart.
+    rec = reference.load(record)
+    rec["controller"]["genotype"] = [float(g) for g in np.asarray(
+        contracts.load_evolution(e2e_root / "data" / "test" / "evolution.nc").best_genotype.isel(run=0, generation=0),
+        np.float32)]
+    import json
+    record.write_text(json.dumps(rec))
+    snakemake(root, "--cores", "2", "--config", "scale=test", "chosen=reference", timeout=1800)
+    data = root / "data" / "test-reference"
+    sel = contracts.load_selection(data / "selection.nc")
+    assert np.array_equal(contracts.chosen_genotype(sel).astype(np.float32), reference.genotype(rec))
+    # The post-evaluation ran on that genotype: a sample of its trials re-run from it is bitwise the same.
+    check = reproducibility.rerun_posteval_sample(data / "posteval.nc", data / "selection.nc", n_trials=16)
+    assert check["identical"] == check["n"] > 0
+    for name in ("snapshots.nc", "noise_sweep.nc", "phases.nc", "robot_tests.nc", "scalability.nc", "role_map.nc"):
+        assert (data / name).exists(), name
+    # No evolution and no selection ran.
+    assert not (data / "evolution.nc").exists() and not (data / "runs").exists()
+    assert not (data / "selection").exists() and not (root / "benchmarks" / "test-reference" / "evolve").exists()
+    assert contracts.load_role_map(data / "role_map.nc").sizes["controller"] == 1
+    html = root / "book" / "_build" / "test-reference" / "html"
+    assert "reference controller" in (html / "reference.html").read_text()
+    assert "This build ran no evolution or selection of its own" in (html / "posteval.html").read_text()
+    assert not (html / "evolution.html").exists()
+    # The evolved build's folders are untouched.
+    assert not (root / "data" / "test").exists()
