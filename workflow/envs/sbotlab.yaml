@@ -1,5 +1,6 @@
 # For `snakemake --sdm conda`: the same locked environment as `make reproduce`.
-# Untested: the tested way is the virtual environment of `make venv` (README, "On a cluster or a GPU").
+# Untested where conda is missing (CI): the tested way is the virtual environment of `make venv`
+# (README, "On a cluster or a GPU").
 channels:
   - conda-forge
 dependencies:
