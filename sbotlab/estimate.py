@@ -32,6 +32,7 @@ comparable with the ``cpu_time`` of Snakemake's benchmark files.
 from __future__ import annotations
 
 import json
+import os
 import re
 import statistics
 import subprocess
@@ -377,6 +378,56 @@ def cpu_unit(unit: dict) -> dict:
     """The unit costs in CPU seconds: the engine and every job kind with the cores to themselves."""
     return {**unit, "s_per_trial_step": unit["cpu_s_per_trial_step"],
             **{f"{k}_s": unit[f"{k}_cpu_s"] for k in ("engine_job", "data_job", "figure_job", "notebook")}}
+
+
+def benchmark_rules(root=".", extra=()) -> dict[str, str]:
+    """{benchmark file: rule} of every job of a build, from Snakemake's dry run (``extra``: its config options)."""
+    cmd = [sys.executable, "-m", "snakemake", "-n", "--forceall", "--nolock", *extra]
+    out = subprocess.run(cmd, cwd=root, capture_output=True, text=True)
+    if out.returncode != 0:
+        raise RuntimeError(f"snakemake dry run failed:\n{out.stderr[-2000:]}")
+    rules, rule = {}, None
+    for line in (out.stdout + out.stderr).splitlines():
+        m = re.match(r"^(?:local)?rule (\w+):", line)
+        if m:
+            rule = m.group(1)
+        m = re.match(r"^\s+benchmark: (\S+)", line)
+        if m and rule:
+            rules[m.group(1)] = rule
+    return rules
+
+
+# A rule whose projected CPU time differs from its measured one by more than this share is called off.
+PROJECTION_TOLERANCE = 0.3
+
+
+def versus_build(bench_dir, config: dict, unit: dict, root=".", extra=(), pooled_runs: int | None = None,
+                 racing_fraction: float = 1.0, rules: dict | None = None):
+    """Per rule of a finished build: its jobs, the CPU seconds the estimator projects for them at ``unit``'s
+    CPU rates (:func:`cpu_unit`) and the CPU seconds Snakemake's benchmark files measured; a DataFrame.
+
+    ``extra`` are the dry run's options that give the build's config (``--configfile data/<build>/config.json``);
+    ``rules`` ({benchmark file: rule}) skips the dry run.
+    """
+    import pandas as pd
+
+    from .reproducibility import benchmark_table
+
+    root = Path(root)
+    bench_dir = Path(bench_dir) if Path(bench_dir).is_absolute() else root / bench_dir
+    rules = benchmark_rules(root, extra) if rules is None else rules  # keyed by paths relative to the root
+    table = benchmark_table(bench_dir)
+    where = Path(os.path.relpath(bench_dir, root))  # without resolving links: the rules' own paths
+    table["rule"] = [rules.get((where / f"{job}.tsv").as_posix()) for job in table["job"]]
+    measured = table.dropna(subset=["rule"]).groupby("rule").agg(jobs=("job", "count"), cpu_s=("cpu_time", "sum"))
+    pooled = default_pooled_runs(config) if pooled_runs is None else pooled_runs
+    projected = project(config, measured["jobs"].to_dict(), cpu_unit(unit), 1, pooled, racing_fraction)["rules"]
+    rows = [(rule, int(m.jobs), projected[rule]["job_seconds"], float(m.cpu_s))
+            for rule, m in measured.iterrows() if rule in projected]
+    df = pd.DataFrame(rows, columns=["rule", "jobs", "projected_cpu_s", "measured_cpu_s"])
+    df["ratio"] = df["measured_cpu_s"] / df["projected_cpu_s"]
+    df["off"] = (df["ratio"] - 1).abs() > PROJECTION_TOLERANCE
+    return df.sort_values("measured_cpu_s", ascending=False).reset_index(drop=True)
 
 
 def _shown(path, root) -> str:

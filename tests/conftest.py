@@ -76,8 +76,12 @@ def copy_worktree(dest: Path) -> Path:
     return dest
 
 
-def snakemake(root: Path, *args, timeout=900, check=True):
-    """Run snakemake from this interpreter's environment in ``root`` (only in a test marked slow)."""
+def snakemake(root: Path, *args, timeout=None, check=True):
+    """Run snakemake from this interpreter's environment in ``root`` (only in a test marked slow).
+
+    No timeout unless a test names one: a build is slow on a loaded machine, not hung, and CI's own
+    limit ends a hung one.  Tests that wait on other processes (locks, kills) name theirs.
+    """
     item = _RUNNING.get("item")
     if item is not None and item.get_closest_marker("slow") is None:
         raise AssertionError(f"{item.nodeid} runs snakemake but is not marked slow")

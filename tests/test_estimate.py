@@ -183,3 +183,25 @@ def test_race_sample_races_one_chunk_of_the_target_scale_s_size_at_its_settings(
     # z = 0: every member below the first slice's best mean is dropped, so racing saved work.
     assert 0 < (ds["dropped_round"] == -1).sum() < 3
     assert estimate.racing_fraction_from_dataset(ds) < 1.0
+
+
+def test_the_estimate_against_a_build_is_per_rule_and_calls_a_rule_off_beyond_30_percent(tmp_path):
+    bench = tmp_path / "benchmarks" / "test"
+    for job, cpu in (("evolve/run1", 10.0), ("evolve/run2", 12.0), ("posteval/posteval", 100.0)):
+        (bench / job).parent.mkdir(parents=True, exist_ok=True)
+        (bench / f"{job}.tsv").write_text(f"s\th:m:s\tmax_rss\tcpu_time\n{cpu}\t0:00:01\t100\t{cpu}\n")
+    rules = {"benchmarks/test/evolve/run1.tsv": "evolve", "benchmarks/test/evolve/run2.tsv": "evolve",
+             "benchmarks/test/posteval/posteval.tsv": "posteval"}
+    unit = {"cpu_s_per_trial_step": 1e-7, "s_per_trial_step": 1e-7, "mean_trial_steps": 100.0,
+            **{f"{k}_cpu_s": 1.0 for k in ("engine_job", "data_job", "figure_job", "notebook")},
+            **{f"{k}_s": 1.0 for k in ("engine_job", "data_job", "figure_job", "notebook")}}
+    test = _config("test")
+    df = estimate.versus_build(bench, test, unit, root=tmp_path, rules=rules).set_index("rule")
+    ev = test["evolution"]
+    evolve = 1.0 + ev["generations"] * ev["population"] * 40 * 100 * 1e-7  # per job, at the CPU rates
+    assert df.loc["evolve", "jobs"] == 2
+    assert df.loc["evolve", "projected_cpu_s"] == pytest.approx(2 * evolve)
+    assert df.loc["evolve", "measured_cpu_s"] == pytest.approx(22.0)
+    assert df.loc["posteval", "ratio"] == pytest.approx(100.0 / df.loc["posteval", "projected_cpu_s"])
+    assert bool(df.loc["posteval", "off"]) == (abs(df.loc["posteval", "ratio"] - 1) > estimate.PROJECTION_TOLERANCE)
+    assert bool(df.loc["posteval", "off"])  # 100 s measured against about 1.4 s projected

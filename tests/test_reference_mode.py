@@ -56,7 +56,7 @@ def test_the_stages_after_selection_run_on_the_reference_controller(e2e_root, tm
         np.float32)]
     import json
     record.write_text(json.dumps(rec))
-    snakemake(root, "--cores", "2", "--config", "scale=test", "chosen=reference", timeout=1800)
+    snakemake(root, "--cores", "2", "--config", "scale=test", "chosen=reference")
     data = root / "data" / "test-reference"
     sel = contracts.load_selection(data / "selection.nc")
     assert np.array_equal(contracts.chosen_genotype(sel).astype(np.float32), reference.genotype(rec))
