@@ -286,6 +286,7 @@ def racing_fraction_from_dataset(ds) -> float | None:
 # members are late generations' best genotypes, on Theta_8), the noise sweep, the phase trials.
 MEASURED_LENGTH = {"evolve": "evolution", "evolve_runs": "evolution", "select_chunk": "controller", "race_sample": "controller",
                    "posteval": "controller", "pool_roles": "controller", "run_findings": "controller",
+                   "role_map": "controller",  # the chosen and each run's last best controller
                    "noise_sweep": "noise",
                    "noise_breakdown": "noise", "phases": "phases"}
 
