@@ -10,7 +10,6 @@
 # book/ and the executed notebooks in book/_executed/<scale>/ (the defaults of
 # `python -m sbotlab.book build`).
 from sbotlab import book_dag  # imports no JAX, so DAG parsing stays fast
-from sbotlab.reference import RECORD as REFERENCE_RECORD
 
 BOOK_SRC = "book"
 # The pages: every chapter, or those on the stages after selection when the build analyses the reference
@@ -21,28 +20,31 @@ BOOK_EXECUTED = f"{BOOK_SRC}/_executed/{BUILD}"
 BOOK_HTML = f"{BOOK_SRC}/_build/{BUILD}/html"
 # The committed reference build's record, where there is one: every chapter that
 # compares with the paper shows it beside this build's values.
-REFERENCE_INPUT = [str(REFERENCE_RECORD)] if REFERENCE_RECORD.exists() else []
+REFERENCE_INPUT = [REFERENCE_RECORD] if Path(REFERENCE_RECORD).exists() else []
 
 
-rule book_engine_speed:
-    output:
-        f"{DATA}/engine_speed.json",
-    log:
-        f"{LOGS}/book/engine_speed.log",
-    benchmark:
-        f"{BENCH}/book/engine_speed.tsv"
-    params:
-        python=PYTHON,
-        # the evolution's batch (100 genotypes x 40 trials); a small one at the test scale
-        size="--genotypes 4 --trials 8 --repeats 1" if SCALE == "test" else "--genotypes 100 --trials 40 --repeats 5",
-    threads: 1
-    conda:
-        conda_env
-    resources:
-        runtime=10,
-        mem_mb=2000,
-    shell:
-        "{params.python} -m sbotlab.bench --json {params.size} > {output}.tmp 2> {log} && mv {output}.tmp {output}"
+# The engine's speed, for the Performance chapter (not in the reference controller's book).
+if CHOSEN == "evolved":
+
+    rule book_engine_speed:
+        output:
+            f"{DATA}/engine_speed.json",
+        log:
+            f"{LOGS}/book/engine_speed.log",
+        benchmark:
+            f"{BENCH}/book/engine_speed.tsv"
+        params:
+            python=PYTHON,
+            # the evolution's batch (100 genotypes x 40 trials); a small one at the test scale
+            size="--genotypes 4 --trials 8 --repeats 1" if SCALE == "test" else "--genotypes 100 --trials 40 --repeats 5",
+        threads: 1
+        conda:
+            conda_env
+        resources:
+            runtime=10,
+            mem_mb=2000,
+        shell:
+            "{params.python} -m sbotlab.bench --json {params.size} > {output}.tmp 2> {log} && mv {output}.tmp {output}"
 
 
 rule book_notebook:

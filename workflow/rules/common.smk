@@ -24,6 +24,7 @@ from sbotlab.config import validate as validate_config
 from sbotlab.datacheck import workflow_stop
 from sbotlab.locks import clear_stale_lock, record_owner
 from sbotlab import figures as _figures
+from sbotlab import reference as _reference
 from sbotlab import variants as _variants
 
 _resolved = resolve_config(config)
@@ -42,10 +43,8 @@ SCALE = config["scale"]
 CHOSEN = chosen_controller(config)
 BUILD = build_name(config)  # the outputs' folder name: the scale, or '<scale>-reference'
 DATA = f"data/{BUILD}"
+REFERENCE_RECORD = str(_reference.RECORD)  # the committed reference build's record (sbotlab/reference.py)
 if CHOSEN == "reference":
-    from sbotlab import reference as _reference
-
-    REFERENCE_RECORD = str(_reference.RECORD)
     try:  # a missing or damaged record stops the workflow before any job starts
         _reference.load(REFERENCE_RECORD)
     except _reference.ReferenceError as _exc:
