@@ -185,16 +185,19 @@ def job_trials(rule: str, config: dict, pooled_runs: int, racing_fraction: float
     return 0.0  # recording a handful of trials: start-up and compilation dominate
 
 
-def snakemake_jobs(scale: str, root=".", extra=()) -> dict[str, int]:
-    """Jobs per rule of the whole workflow at ``scale``, from Snakemake's dry run."""
-    cmd = [sys.executable, "-m", "snakemake", "-n", "--forceall", "--nolock", "--quiet", "rules",
-           "--config", f"scale={scale}",
-           *extra]
+def _dry_run(root, *args) -> str:
+    """What Snakemake's dry run of every job (``--forceall``) in ``root`` prints; RuntimeError if it fails."""
+    cmd = [sys.executable, "-m", "snakemake", "-n", "--forceall", "--nolock", *args]
     out = subprocess.run(cmd, cwd=root, capture_output=True, text=True)
     if out.returncode != 0:
         raise RuntimeError(f"snakemake dry run failed:\n{out.stderr[-2000:]}")
+    return out.stdout + out.stderr
+
+
+def snakemake_jobs(scale: str, root=".", extra=()) -> dict[str, int]:
+    """Jobs per rule of the whole workflow at ``scale``, from Snakemake's dry run."""
     jobs, started = {}, False
-    for line in (out.stdout + out.stderr).splitlines():
+    for line in _dry_run(root, "--quiet", "rules", "--config", f"scale={scale}", *extra).splitlines():
         if line.startswith("Job stats"):
             started = True
             continue
@@ -383,12 +386,8 @@ def cpu_unit(unit: dict) -> dict:
 
 def benchmark_rules(root=".", extra=()) -> dict[str, str]:
     """{benchmark file: rule} of every job of a build, from Snakemake's dry run (``extra``: its config options)."""
-    cmd = [sys.executable, "-m", "snakemake", "-n", "--forceall", "--nolock", *extra]
-    out = subprocess.run(cmd, cwd=root, capture_output=True, text=True)
-    if out.returncode != 0:
-        raise RuntimeError(f"snakemake dry run failed:\n{out.stderr[-2000:]}")
     rules, rule = {}, None
-    for line in (out.stdout + out.stderr).splitlines():
+    for line in _dry_run(root, *extra).splitlines():
         m = re.match(r"^(?:local)?rule (\w+):", line)
         if m:
             rule = m.group(1)

@@ -155,6 +155,10 @@ FIELDS = {
 }
 
 
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
 def problems(record) -> list[str]:
     """What is wrong with ``record`` (a parsed JSON object), one line each; empty when it is valid."""
     from .ctrnn import GENOTYPE_LENGTH
@@ -172,9 +176,9 @@ def problems(record) -> list[str]:
                 continue
             want = dict if isinstance(kind, dict) else kind
             value = obj[key]
-            ok = isinstance(value, want) and not isinstance(value, bool) if want in (int, float) else isinstance(value, want)
-            if want is float and isinstance(value, int) and not isinstance(value, bool):
-                ok = True
+            # JSON has one number type: a float field takes an integer too; neither takes true or false.
+            ok = (_is_number(value) and (want is float or isinstance(value, int))) if want in (int, float) \
+                else isinstance(value, want)
             if not ok:
                 out.append(f"'{name}' must be {want.__name__} ({what}), got {type(value).__name__}")
             elif want is str and not value:
@@ -191,7 +195,7 @@ def problems(record) -> list[str]:
     if isinstance(genotype, list):
         if len(genotype) != GENOTYPE_LENGTH:
             out.append(f"'controller.genotype' must hold {GENOTYPE_LENGTH} genes, got {len(genotype)}")
-        elif not all(isinstance(g, (int, float)) and not isinstance(g, bool) and math.isfinite(g) for g in genotype):
+        elif not all(_is_number(g) and math.isfinite(g) for g in genotype):
             out.append("'controller.genotype' holds a gene that is not a finite number")
     for i, row in enumerate(record.get("scorecard") or []):
         if not isinstance(row, dict) or not {"claim", "build", "verdict"} <= set(row):
@@ -222,9 +226,6 @@ def find(root) -> dict | None:
     return load(path) if path.exists() else None
 
 
-def is_stale(record: dict, package: Path = PACKAGE) -> bool:
-    """Whether the code that decides results has changed since the record's build."""
-    return record["provenance"]["code_digest"] != code_digest(package)
 
 
 # The parts of the result-deciding code, each with its own digest in a record's provenance.
@@ -236,6 +237,11 @@ def changed_parts(record: dict, package: Path = PACKAGE) -> list[str]:
     """Which parts of the result-deciding code changed since the record's build (empty: none)."""
     p = record["provenance"]
     return [name for key, (name, patterns) in CODE_PARTS.items() if p[key] != code_digest(package, patterns)]
+
+
+def is_stale(record: dict, package: Path = PACKAGE) -> bool:
+    """Whether the code that decides results has changed since the record's build."""
+    return record["provenance"]["code_digest"] != code_digest(package)
 
 
 def label(record: dict) -> dict:
@@ -403,7 +409,8 @@ def selection_dataset(record: dict, source: str = str(RECORD)):
     import xarray as xr
 
     from . import orientations
-    from .analyses.selection import _duplet_coords
+    from .analyses.selection import duplet_coords
+    from .paper import MAX_COLLISIONS
 
     c, sel, lab = record["controller"], record["controller"]["selection"], label(record)
     theta_n = int(sel.get("theta_n", 8))
@@ -433,14 +440,14 @@ def selection_dataset(record: dict, source: str = str(RECORD)):
             "max_fitness": ("evolution_run", np.array([float(r["max_fitness"]) for r in runs])),
             "pooled": ("evolution_run", np.isin([r["run"] for r in runs], sel.get("pooled_runs", []))),
         },
-        coords={**member, **_duplet_coords(d), "evolution_run": ("evolution_run", np.array([r["run"] for r in runs])),
+        coords={**member, **duplet_coords(d), "evolution_run": ("evolution_run", np.array([r["run"] for r in runs])),
                 "gene": ("gene", np.arange(len(c["genotype"])))},
     )
     ds.attrs = {
         "first_generation": int(sel.get("first_generation", 0)), "stride": int(sel.get("stride", 1)),
         "theta_n": theta_n, "trials_per_duplet": int(sel.get("trials_per_duplet", 0)),
         "seed": int(sel.get("seed", 0)), "noise_scale": 1.0,
-        "max_collisions": int(record["config"].get("selection", {}).get("max_collisions", 20)),
+        "max_collisions": int(record["config"].get("selection", {}).get("max_collisions", MAX_COLLISIONS)),
         "chunks": 0, "method": str(sel.get("method", "")), "race_first": 0, "race_z": 0.0,
         "n_trials": n_trials, "pool_size": int(sel.get("pool_size", 1)),
         "fallback_used": int(bool(sel.get("fallback_used", False))),
@@ -463,8 +470,8 @@ def reference_arguments(parser):
     parser.add_argument("action", choices=("write", "check", "selection"),
                         help="write a record from a build, check one, or write its controller as a selection dataset")
     parser.add_argument("path", help="write: the build's data folder (data/<scale>); check, selection: the record")
-    parser.add_argument("--out", default=str(RECORD),
-                        help=f"write: the record to write (default {RECORD}); selection: the dataset to write")
+    parser.add_argument("--out", default=None,
+                        help=f"write: the record to write (default {RECORD}); selection: the dataset to write (required)")
     parser.add_argument("--workflow-config", default=None, help="selection: the resolved config, for provenance")
     parser.add_argument("--benchmarks", default=None,
                         help="write: the build's benchmark folder (default benchmarks/<scale> beside data/)")
@@ -475,7 +482,7 @@ def reference_arguments(parser):
             from .cli import load_workflow_config, writable_output
             from .io import write_dataset
 
-            if args.out == str(RECORD):
+            if args.out is None:
                 from .cli import UsageError
 
                 raise UsageError("selection needs --out, the selection dataset to write")
@@ -487,7 +494,7 @@ def reference_arguments(parser):
             print(f"wrote {out}: the reference controller (run {record['controller']['run']}, generation "
                   f"{record['controller']['generation']:,} of the {lab['scale']}-scale build {lab['commit']})")
         elif args.action == "write":
-            path = write(args.path, args.out, args.benchmarks)
+            path = write(args.path, args.out or RECORD, args.benchmarks)
             record = load(path)
             print(f"wrote {path} ({path.stat().st_size:,} bytes): scale {record['scale']}, "
                   f"commit {record['provenance']['commit'][:12]}")

@@ -1,4 +1,5 @@
 """`chosen: reference`: the stages after selection analyse the committed reference controller, with no evolution."""
+import json
 from pathlib import Path
 
 import numpy as np
@@ -54,7 +55,6 @@ def test_the_stages_after_selection_run_on_the_reference_controller(e2e_root, tm
     rec["controller"]["genotype"] = [float(g) for g in np.asarray(
         contracts.load_evolution(e2e_root / "data" / "test" / "evolution.nc").best_genotype.isel(run=0, generation=0),
         np.float32)]
-    import json
     record.write_text(json.dumps(rec))
     snakemake(root, "--cores", "2", "--config", "scale=test", "chosen=reference")
     data = root / "data" / "test-reference"

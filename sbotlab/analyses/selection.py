@@ -328,7 +328,8 @@ def steady_seconds_per_member(batch_seconds, batch_sizes) -> float:
     return float(t[full].sum() / n[full].sum())
 
 
-def _duplet_coords(d):
+def duplet_coords(d):
+    """The duplet coordinates of a selection dataset (alpha, beta in degrees, symmetric) of duplets ``d``."""
     from .. import orientations
 
     return {
@@ -389,7 +390,7 @@ def chunk_dataset(evo: xr.Dataset, k: int, chunks: int, first_generation: int, s
             "run": ("member", members["run"].values, {"long_name": "evolutionary run (seed)"}),
             "generation": ("member", members["generation"].values,
                            {"long_name": "generation (0-based) whose best genotype this is"}),
-            **_duplet_coords(d),
+            **duplet_coords(d),
         },
         attrs={
             "chunk": int(k),
