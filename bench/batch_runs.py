@@ -18,15 +18,17 @@ import tempfile
 import time
 from pathlib import Path
 
-from sbotlab import config, evolve, io, stages
-from sbotlab.machine import cpu_model
+from sbotlab.settings import config, sections
+from sbotlab.evolution import evolve
+from sbotlab.data import io
+from sbotlab.tools.machine import cpu_model
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _settings(scale: str, generations: int) -> stages.EvolutionConfig:
+def _settings(scale: str, generations: int) -> sections.EvolutionConfig:
     cfg = config.resolve({"scale": scale}, scales_dir=ROOT / "config" / "scales")
-    return stages.EvolutionConfig.from_config(cfg).replace(generations=generations)
+    return sections.EvolutionConfig.from_config(cfg).replace(generations=generations)
 
 
 def _timed(fn):

@@ -34,12 +34,12 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 import numpy as np  # noqa: E402
 
-from sbotlab import _jaxsetup  # noqa: E402,F401
+from sbotlab.engine import _jaxsetup# noqa: E402,F401
 import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 
-from sbotlab import ctrnn, evaluate, sensors, world  # noqa: E402
-from sbotlab.machine import cpu_model  # noqa: E402
+from sbotlab.engine import ctrnn, evaluate, sensors, world# noqa: E402
+from sbotlab.tools.machine import cpu_model  # noqa: E402
 
 STEPS_TRIAL_STEPS = 102_400  # trial-steps per timed call, whatever the block's size
 CHECK_STEPS = 400  # steps of the bitwise comparison
@@ -131,7 +131,7 @@ def measure(configs, rounds: int, seed: int = 0, check_steps: int = CHECK_STEPS)
 
 def segment_fixed_cost(rounds: int) -> dict:
     """CPU ms of one ``_advance_blocks`` call on a full working batch, at 0 and 50 steps."""
-    from sbotlab import bench
+    from sbotlab.tools import bench
     g, tr = bench.bench_batch(100, 40, 0)
     w_tree = jax.tree.map(lambda x: jnp.asarray(x, jnp.float32), evaluate._world(1.0, {"max_steps": 10**6}))
     nets = ctrnn.decode(jnp.asarray(ctrnn.validate_genotypes(g)))

@@ -20,9 +20,9 @@ PY=.venv/bin/python
 nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv | tee -a "$OUT/device.txt" || true
 
 echo "== engine, evolution batch (100 genotypes x 40 trials)"
-"$PY" -m sbotlab.bench --compare --repeats 5 | tee "$OUT/bench_100x40.txt"
+"$PY" -m sbotlab.tools.bench --compare --repeats 5 | tee "$OUT/bench_100x40.txt"
 echo "== engine, 20 runs x 100 genotypes x 40 trials"
-"$PY" -m sbotlab.bench --compare --repeats 3 --genotypes 2000 --trials 40 | tee "$OUT/bench_2000x40.txt"
+"$PY" -m sbotlab.tools.bench --compare --repeats 3 --genotypes 2000 --trials 40 | tee "$OUT/bench_2000x40.txt"
 
 echo "== evolution: 100 generations"
 tmp=$(mktemp -d)

@@ -28,9 +28,9 @@ def main(argv=None) -> int:
 
     import xarray as xr
 
-    from sbotlab import config as cfg
-    from sbotlab.analyses import selection
-    from sbotlab.analyses.trials import theta_trials
+    from sbotlab.settings import config as cfg
+    from sbotlab.stages import selection
+    from sbotlab.analysis.trials import theta_trials
 
     root = Path(__file__).resolve().parents[1]
     sel = cfg.resolve({"scale": args.scale}, scales_dir=root / "config" / "scales")["selection"]
@@ -59,7 +59,7 @@ def main(argv=None) -> int:
     full = ra["trials_evaluated"].values == n
     pick = int(np.argmax(np.where(full, ra["mean_fitness"].values, -np.inf)))
     # The exhaustive winner's 95 % interval, from its per-trial fitness on the whole set.
-    from sbotlab import evaluate
+    from sbotlab.engine import evaluate
 
     genotype = selection.pool_members(evo, sel["first_generation"], sel["stride"])["genotype"].values[[best]]
     full_trials = theta_trials(sel["theta_n"], sel["trials_per_duplet"], sel["seed"])[0]

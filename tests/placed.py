@@ -2,7 +2,7 @@
 import jax.numpy as jnp
 import numpy as np
 
-from sbotlab import world
+from sbotlab.engine import world
 
 
 def placed_state(pos_l, head_l_deg, pos_r, head_r_deg, aperture=(1.0, 1.0), **fields):

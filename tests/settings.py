@@ -1,7 +1,8 @@
 """Stage settings for tests: the test scale's, with a test's changes on top."""
 from pathlib import Path
 
-from sbotlab import config, evolve, stages
+from sbotlab.settings import config, sections
+from sbotlab.evolution import evolve
 
 REPO = Path(__file__).resolve().parents[1]
 TEST_SCALE = config.resolve({"scale": "test"}, scales_dir=REPO / "config" / "scales")
@@ -9,4 +10,4 @@ TEST_SCALE = config.resolve({"scale": "test"}, scales_dir=REPO / "config" / "sca
 
 def run_config(seed: int, **changes) -> evolve.RunConfig:
     """One evolutionary run of the test scale's evolution settings, with ``changes`` (config keys)."""
-    return evolve.RunConfig(seed, stages.EvolutionConfig.from_config(TEST_SCALE).replace(**changes))
+    return evolve.RunConfig(seed, sections.EvolutionConfig.from_config(TEST_SCALE).replace(**changes))

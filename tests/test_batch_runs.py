@@ -6,8 +6,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sbotlab import config as cfg
-from sbotlab import evaluate, evolve, io
+from sbotlab.settings import config as cfg
+from sbotlab.engine import evaluate
+from sbotlab.evolution import evolve
+from sbotlab.data import io
 
 from settings import run_config
 from test_evolve import CLI_SMALL, SMALL, _cli, _kill_when
@@ -34,7 +36,7 @@ def _assert_same_files(a, b, ignore_attrs=()):
 def test_trial_sets_in_one_batch_equal_each_set_alone():
     """Rows of several populations x trial sets, sharing the working batch, are bitwise their own batch's rows."""
     rng = np.random.default_rng(0)
-    from sbotlab import orientations
+    from sbotlab.engine import orientations
 
     sets = [(rng.uniform(-10, 10, (g, 263)).astype(np.float32),
              evaluate.make_trials(seed, orientations.duplets(4), 4, stream=(0,)))
@@ -132,7 +134,7 @@ def test_batch_runs_keeps_the_checkpoint_tag():
 
 
 def _jobs(extra=()):
-    from sbotlab.estimate import snakemake_jobs
+    from sbotlab.tools.estimate import snakemake_jobs
 
     return snakemake_jobs("test", REPO, extra=extra)
 

@@ -12,7 +12,9 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from sbotlab import book_dag, book_run, chapter, contracts, io, reproducibility
+from sbotlab.book import dag as book_dag, run as book_run, chapter
+from sbotlab.data import contracts, io
+from sbotlab.tools import reproducibility
 
 from conftest import REPO, copy_worktree, snakemake
 
@@ -130,7 +132,7 @@ def test_format_hours_never_says_zero():
 
 
 def test_scorecard_table_links_chapters_and_states_unknown_reasons():
-    from sbotlab import compare
+    from sbotlab.book import compare
 
     rows = [compare.Row("claim a", "4 of 20", "1 of 2", "2 runs", compare.Verdict(compare.NOT_COMPARABLE, "few"),
                         "evolution"),
@@ -145,7 +147,7 @@ def test_scorecard_table_links_chapters_and_states_unknown_reasons():
 
 
 def test_scorecard_table_shows_the_runs_and_a_measured_mechanism():
-    from sbotlab import compare
+    from sbotlab.book import compare
 
     row = compare.Row("median role ratio, asymmetric starts (Fig. 4b)", "near 100 %", "60 %", "36 duplets",
                       compare.Verdict(compare.NOT_REPRODUCED), "posteval", "posteval.html#where",
@@ -194,7 +196,7 @@ def test_find_errors_flags_tracebacks(tmp_path):
 
 def test_geometry_figure_labels_axes_and_sectors():
     from sbotlab.plots.geometry import plot_geometry
-    from sbotlab.world import WorldParams
+    from sbotlab.engine.world import WorldParams
 
     fig = plot_geometry(WorldParams())
     try:
@@ -216,7 +218,7 @@ def test_figures_fit_the_page_with_readable_text():
 
     from sbotlab.plots import common
     from sbotlab.plots.geometry import plot_geometry
-    from sbotlab.world import WorldParams
+    from sbotlab.engine.world import WorldParams
 
     fig, ax = plt.subplots(figsize=(12, 4))
     ax.plot([0, 1], [0, 1])
@@ -275,7 +277,7 @@ def test_execute_fails_on_a_raising_cell_and_writes_nothing(tmp_path):
     src = notebook(tmp_path / "bad.md", "# B\n\n```{code-cell} ipython3\nraise ValueError('boom')\n```\n")
     out = tmp_path / "bad.ipynb"
     proc = subprocess.run(
-        [sys.executable, "-m", "sbotlab.book", "execute", str(src), str(out), "--scale", "test", "--root", str(tmp_path)],
+        [sys.executable, "-m", "sbotlab.cli.book", "execute", str(src), str(out), "--scale", "test", "--root", str(tmp_path)],
         cwd=REPO, capture_output=True, text=True, timeout=300,
     )
     assert proc.returncode == 1
@@ -381,7 +383,7 @@ def test_no_page_holds_an_error_or_a_traceback(e2e_root):
 
 @pytest.mark.slow
 def test_scorecard_page_shows_the_verdicts_computed_from_the_datasets(e2e_root):
-    from sbotlab import compare
+    from sbotlab.book import compare
 
     pages = list(_pages(e2e_root))
     assert pages[:2] == ["overview", "scorecard"], "the scorecard is the first page after the title"

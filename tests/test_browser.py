@@ -32,7 +32,7 @@ from pathlib import Path
 
 import pytest
 
-from sbotlab import book_dag, book_run
+from sbotlab.book import dag as book_dag, run as book_run
 from sbotlab.plots.common import MIN_FONT_KEY
 
 # One test worker renders the pages once (the module's fixture) for all of its tests.

@@ -7,10 +7,13 @@ from pathlib import Path
 
 import pytest
 
-from sbotlab import book, cli
+from sbotlab import cli
+from sbotlab.book import commands as book_commands
+from sbotlab.cli import book
+from sbotlab.settings import arguments
 
 
-@pytest.mark.parametrize("table", [cli.COMMANDS, book.COMMANDS], ids=["sbotlab", "sbotlab.book"])
+@pytest.mark.parametrize("table", [cli.COMMANDS, book.COMMANDS], ids=["sbotlab", "sbotlab.cli.book"])
 def test_every_command_resolves_and_returns_a_handler(table):
     # A misspelt module or function in the table fails here, not by the command vanishing.
     for name, (target, help_) in table.items():
@@ -22,9 +25,9 @@ def test_every_command_resolves_and_returns_a_handler(table):
 
 def test_a_misspelt_entry_is_an_import_error():
     with pytest.raises(ModuleNotFoundError):
-        cli.resolve("sbotlab.analyses.nosuch:run")
+        cli.resolve("sbotlab.stages.nosuch:run")
     with pytest.raises(AttributeError):
-        cli.resolve("sbotlab.demo:nosuch_arguments")
+        cli.resolve("sbotlab.cli.demo:nosuch_arguments")
 
 
 def test_every_command_a_rule_calls_exists_and_every_command_is_documented():
@@ -40,7 +43,7 @@ def test_every_command_a_rule_calls_exists_and_every_command_is_documented():
 
 def test_only_the_chosen_command_is_configured():
     parser, subparsers = cli.build_parser(["digest", "a.nc"])
-    assert subparsers["digest"].get_default("func") is book._run_digest
+    assert subparsers["digest"].get_default("func") is book_commands._run_digest
     assert subparsers["evolve"].get_default("func") is None
     args = parser.parse_args(["digest", "a.nc"])
     assert args.datasets == ["a.nc"]
@@ -78,15 +81,15 @@ def test_a_dataset_error_is_one_line_and_exit_1(tmp_path, capsys):
 
 def test_writable_output_refuses_a_folder(tmp_path):
     with pytest.raises(cli.UsageError, match="output path is a folder"):
-        cli.writable_output(tmp_path)
-    assert cli.writable_output(tmp_path / "new" / "x.nc") == tmp_path / "new" / "x.nc"
+        arguments.writable_output(tmp_path)
+    assert arguments.writable_output(tmp_path / "new" / "x.nc") == tmp_path / "new" / "x.nc"
     assert (tmp_path / "new").is_dir()
 
 
 @pytest.mark.parametrize("value, ok", [(0, True), (2**32 - 1, True), (2**32, False), (-1, False), (True, False),
                                        (3.5, False), (3.0, True), ("3", False), (float("nan"), False)])
 def test_the_one_seed_check(value, ok):
-    from sbotlab.seeds import is_seed
+    from sbotlab.data.seeds import is_seed
 
     assert is_seed(value) is ok
 
@@ -94,7 +97,7 @@ def test_the_one_seed_check(value, ok):
 def test_python_m_sbotlab_book_has_its_own_commands(tmp_path, capsys):
     missing = tmp_path / "nope.nc"
     assert book.main(["digest", str(missing)]) == 1
-    assert capsys.readouterr().err.startswith("python -m sbotlab.book digest: error: dataset not found")
+    assert capsys.readouterr().err.startswith("python -m sbotlab.cli.book digest: error: dataset not found")
     with pytest.raises(SystemExit) as exc:
         book.main(["--world", "{}", "digest", str(missing)])  # no --world here
     assert exc.value.code == 2

@@ -1,4 +1,4 @@
-"""Verdicts (sbotlab.compare) on constructed cases, and the scorecard computed from constructed datasets."""
+"""Verdicts (sbotlab.book.compare) on constructed cases, and the scorecard computed from constructed datasets."""
 from __future__ import annotations
 
 import shutil
@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from sbotlab import compare, contracts, io
-from sbotlab.compare import NOT_COMPARABLE, NOT_REPRODUCED, REPRODUCED
+from sbotlab.book import compare
+from sbotlab.data import contracts, io
+from sbotlab.book.compare import NOT_COMPARABLE, NOT_REPRODUCED, REPRODUCED
 
 # ----------------------------------------------------------------- intervals
 
@@ -206,7 +207,7 @@ def scorecard_data(_default_data):
 def _robot_tests(first=252, recovered=105):
     """Table 1's four conditions x 36 duplets x 10 trials: ``first`` connect at attempt 1, ``recovered`` after
     an I1 at attempt 2, the rest lose each other."""
-    from sbotlab import protocol
+    from sbotlab.engine import protocol
 
     n = 360
     kind = np.zeros((4, n, 8), np.int8)

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sbotlab import contracts, io
+from sbotlab.data import contracts, io
 
 
 def _dims(contract):

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from sbotlab import ctrnn
+from sbotlab.engine import ctrnn
 
 
 def reference_step(p, y, inputs, dt=0.2):

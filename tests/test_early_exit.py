@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from sbotlab import ctrnn, evaluate, orientations
+from sbotlab.engine import ctrnn, evaluate, orientations
 
 
 def _genotypes(n, seed=3):
@@ -41,7 +41,7 @@ def test_early_exit_any_segment_length_and_small_batches():
 
 
 def test_bench_compares_both_engines_and_profiles_the_parts():
-    from sbotlab import bench
+    from sbotlab.tools import bench
 
     r = bench.run(genotypes=2, trials=3, repeats=1, mode="compare")
     assert r["mode"] == "compare" and r["full_batch"]["trial_steps"] == r["trial_steps"]

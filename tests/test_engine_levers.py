@@ -4,7 +4,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sbotlab import ctrnn
+from sbotlab.engine import ctrnn
 
 _PATH = Path(__file__).resolve().parents[1] / "bench" / "engine_levers.py"
 

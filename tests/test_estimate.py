@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from sbotlab import config as cfg
-from sbotlab import estimate
+from sbotlab.settings import config as cfg
+from sbotlab.tools import estimate
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -109,7 +109,7 @@ def _evolution_with_steps(per_trial, population=10, theta_n=2, trials_per_duplet
 
     import numpy as np
 
-    from sbotlab import contracts
+    from sbotlab.data import contracts
 
     per_trial = np.asarray(per_trial, float)
     trials = population * theta_n * (theta_n + 1) // 2 * trials_per_duplet
@@ -140,7 +140,7 @@ def test_evolution_length_follows_the_recorded_profile_and_extrapolates_its_plat
 def test_measured_lengths_replace_the_random_genotypes_length_where_a_build_measured_them(tmp_path):
     import numpy as np
 
-    from sbotlab import contracts, io
+    from sbotlab.data import contracts, io
 
     quick = _config("quick")
     evo = _evolution_with_steps([np.full(5, 150.0)])
@@ -167,7 +167,7 @@ def test_measured_lengths_replace_the_random_genotypes_length_where_a_build_meas
 def test_race_sample_races_one_chunk_of_the_target_scale_s_size_at_its_settings():
     from test_selection import make_evolution
 
-    from sbotlab.analyses import selection
+    from sbotlab.stages import selection
 
     evo = make_evolution(runs=(1, 2, 3), generations=6)  # fallback pool: run 2, generations 0-5
     target = cfg.merge(_config("test"), {

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from sbotlab import ctrnn, evaluate, orientations
+from sbotlab.engine import ctrnn, evaluate, orientations
 
 FIELDS = ("F", "A", "C", "S", "d_rr", "n_collisions", "n_contacts", "gripped", "gripper", "end_step", "gs_steps")
 TRACES = ("pos", "heading", "aperture", "y", "inputs", "outputs", "collision", "contact", "active")
@@ -177,7 +177,7 @@ def test_bad_input_raises_value_error(trials, call, message):
 def test_bench_prints_one_json_object(capsys):
     import json
 
-    from sbotlab import bench
+    from sbotlab.tools import bench
 
     assert bench.main(["--json", "--genotypes", "2", "--trials", "3", "--repeats", "1"]) == 0
     out = capsys.readouterr().out.strip().splitlines()

@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sbotlab import contracts, evolve, io
+from sbotlab.data import contracts, io
+from sbotlab.evolution import evolve
 from settings import run_config
 
 SMALL = dict(population=10, n_parents=2, copies=5, theta_n=2, trials_per_duplet=1, checkpoint_every=2)
@@ -63,7 +64,7 @@ def test_run_dataset_contents(reference_run):
 
 def test_best_genotype_fitness_reproduces(reference_run):
     """Re-evaluating a stored best genotype on its generation's trials gives the stored fitness."""
-    from sbotlab.evaluate import mean_fitness
+    from sbotlab.engine.evaluate import mean_fitness
 
     ds = io.open_dataset(reference_run)
     cfg = run_config(3, generations=8, **SMALL)
@@ -74,7 +75,7 @@ def test_best_genotype_fitness_reproduces(reference_run):
 
 def test_trial_steps_are_the_generations_simulated_steps(reference_run):
     """Each generation records the summed lengths of the trials it ran: its population re-run gives them again."""
-    from sbotlab.evaluate import run_trials
+    from sbotlab.engine.evaluate import run_trials
 
     ds = io.open_dataset(reference_run)
     cfg = run_config(3, generations=8, **SMALL)

@@ -1,4 +1,4 @@
-"""The figure table (sbotlab.figures.FIGURES): the plotting convention, the IDs as file names, the figure
+"""The figure table (sbotlab.plots.figures.FIGURES): the plotting convention, the IDs as file names, the figure
 map (docs/figures.md), the ``sbotlab figure`` command, and the files the workflow writes."""
 from __future__ import annotations
 
@@ -11,7 +11,9 @@ from matplotlib.figure import Figure
 from PIL import Image
 
 from conftest import REPO, assert_figure
-from sbotlab import cli, figures, io
+from sbotlab import cli
+from sbotlab.plots import figures
+from sbotlab.data import io
 from sbotlab.plots.common import Animation
 
 # Coordinates a fixture needs beyond Contract.build's fill-ins: the labels the plots select by.
@@ -76,7 +78,7 @@ def test_the_figure_map_is_the_table():
     rows = _figure_map()
     mapped = {row[1]: row for row in rows if row[1] != "-"}
     assert len(mapped) == len([r for r in rows if r[1] != "-"]), "an ID appears twice in the figure map"
-    assert list(mapped) == list(figures.FIGURES), "the figure map and sbotlab.figures.FIGURES differ"
+    assert list(mapped) == list(figures.FIGURES), "the figure map and sbotlab.plots.figures.FIGURES differ"
     for figure_id, (paper, _, dataset, analysis, plot, rule, output) in mapped.items():
         spec = figures.FIGURES[figure_id]
         assert paper == (spec.paper or "-"), figure_id
@@ -107,7 +109,7 @@ def test_figure_list_names_every_id_with_its_datasets(capsys):
 
 
 def test_figure_command_writes_png_pdf_and_gif(tmp_path, capsys):
-    from sbotlab import contracts
+    from sbotlab.data import contracts
 
     sweep = io.write_dataset(fixture(contracts.NOISE_SWEEP), tmp_path / "noise_sweep.nc")
     assert cli.main(["figure", "fig5", str(sweep), "--out", str(tmp_path / "out" / "fig5.png")]) == 0
@@ -139,7 +141,7 @@ def test_figure_command_usage_errors(tmp_path, capsys, monkeypatch, argv, messag
 
 
 def test_figure_command_names_a_missing_or_wrong_dataset(tmp_path, capsys):
-    from sbotlab import contracts
+    from sbotlab.data import contracts
 
     missing = tmp_path / "posteval.nc"
     assert cli.main(["figure", "fig4a", str(missing), "--out", str(tmp_path / "f.png")]) == 1

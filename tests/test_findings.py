@@ -5,9 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sbotlab import contracts, io
-from sbotlab.analyses import findings, records
-from sbotlab.ctrnn import GENOTYPE_LENGTH
+from sbotlab.data import contracts, io
+from sbotlab.stages import findings
+from sbotlab.analysis import records
+from sbotlab.engine.ctrnn import GENOTYPE_LENGTH
 
 THETA_N, TRIALS, SEED = 4, 6, 11
 
@@ -84,7 +85,7 @@ def test_the_chapter_answers_from_the_datasets(e2e_root):
 
 @pytest.mark.parametrize("generations, stride", [(10_000, 500), (10_000, 1_000), (6, 3), (6, 4), (7, 7), (5, 10)])
 def test_the_estimate_counts_the_controllers_the_stage_reads(generations, stride):
-    from sbotlab import estimate
+    from sbotlab.tools import estimate
 
     cfg = {"evolution": {"runs": 1, "generations": generations}, "posteval": {"theta_n": 8},
            "run_findings": {"stride": stride, "trials_per_duplet": 1, "noise_levels": [], "noise_trials": 0,

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from sbotlab import fitness
+from sbotlab.engine import fitness
 
 
 def test_aggregation_edges():

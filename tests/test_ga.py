@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from sbotlab import ga
+from sbotlab.evolution import ga
 
 
 def _state(pop, seed=7, generation=0):

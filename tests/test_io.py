@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from sbotlab import __version__, io
+from sbotlab import __version__
+from sbotlab.data import io
 
 
 def test_write_dataset_adds_provenance_and_is_readable(tmp_path):

@@ -6,8 +6,10 @@ import pytest
 import xarray as xr
 
 from conftest import assert_figure
-from sbotlab import contracts, ctrnn, evaluate, io
-from sbotlab.analyses import noise, statistics, trials
+from sbotlab.data import contracts, io
+from sbotlab.engine import ctrnn, evaluate
+from sbotlab.stages import noise
+from sbotlab.analysis import statistics, trials
 
 
 def random_genotype(seed):
@@ -212,7 +214,7 @@ def test_cli_noise_sweep_and_figure(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_noise_sweep_outputs(e2e_root):
-    from sbotlab.config import resolve
+    from sbotlab.settings.config import resolve
 
     cfg = resolve({"scale": "test"}, scales_dir=e2e_root / "config" / "scales")["noise"]
     # the levels hold 0, so the optional sym0_* variables must be there too

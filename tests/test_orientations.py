@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from sbotlab import orientations
+from sbotlab.engine import orientations
 
 
 def test_theta():

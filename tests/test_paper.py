@@ -1,4 +1,4 @@
-"""The paper's method constants (sbotlab/paper.py) are the ones the paper scale, the engine, the GA and the
+"""The paper's method constants (sbotlab/data/paper.py) are the ones the paper scale, the engine, the GA and the
 commands run with ``--scale paper`` use."""
 from __future__ import annotations
 
@@ -7,7 +7,11 @@ from pathlib import Path
 
 import yaml
 
-from sbotlab import cli, config, fitness, ga, paper, stages, world
+from sbotlab import cli
+from sbotlab.settings import config, sections
+from sbotlab.engine import fitness, world
+from sbotlab.evolution import ga
+from sbotlab.data import paper
 
 SCALE = yaml.safe_load((Path(__file__).resolve().parents[1] / "config/scales/paper.yaml").read_text())
 
@@ -36,7 +40,7 @@ def test_engine_and_ga_defaults_are_the_papers():
     assert (w.max_steps, w.max_collisions, fitness.MAX_COLLISIONS) == (250, 20, 20)
     g = ga.GAParams()
     assert (g.population, g.n_parents, g.copies, g.mutation_rate) == (100, 5, 20, 0.25)
-    c = stages.EvolutionConfig.from_config(config.resolve({"scale": "paper"}, scales_dir=config.ROOT / "config/scales"))
+    c = sections.EvolutionConfig.from_config(config.resolve({"scale": "paper"}, scales_dir=config.ROOT / "config/scales"))
     assert (c.ga.population, c.theta_n, c.trials_per_duplet) == (100, 4, 4)
     assert paper.value(paper.EVOLUTION, "trials_per_genotype") == 40
     assert paper.value(paper.SELECTION, "trials") == 36_000
@@ -44,7 +48,7 @@ def test_engine_and_ga_defaults_are_the_papers():
 
 def test_command_line_defaults_are_the_papers():
     args = _defaults("select-chunk", "--evolution", "e.nc", "--out", "c.nc", "--chunk", "0")
-    (sel,), _ = stages.from_args(args, stages.SelectionConfig)
+    (sel,), _ = sections.from_args(args, sections.SelectionConfig)
     assert (sel.first_generation, sel.theta_n, sel.trials_per_duplet, args.max_collisions) == (5000, 8, 1000, 20)
-    (post,), _ = stages.from_args(_defaults("posteval", "--selection", "s.nc", "--out", "p.nc"), stages.PostevalConfig)
+    (post,), _ = sections.from_args(_defaults("posteval", "--selection", "s.nc", "--out", "p.nc"), sections.PostevalConfig)
     assert (post.theta_n, post.trials_per_duplet) == (8, 1000)

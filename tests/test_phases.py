@@ -6,8 +6,10 @@ import pytest
 import xarray as xr
 
 from conftest import assert_figure
-from sbotlab import contracts, ctrnn
-from sbotlab.analyses import behaviour, phases, statistics, trials
+from sbotlab.data import contracts
+from sbotlab.engine import ctrnn
+from sbotlab.analysis import behaviour, statistics, trials
+from sbotlab.stages import phases
 
 DT = 0.2
 STEPS = 251
@@ -338,7 +340,7 @@ def test_phases_figures_with_successes(tmp_path, analysed):
 
 @pytest.mark.slow
 def test_phases_outputs(e2e_root):
-    from sbotlab.config import resolve
+    from sbotlab.settings.config import resolve
 
     cfg = resolve({"scale": "test"}, scales_dir=e2e_root / "config" / "scales")["phases"]
     tr = xr.open_dataset(e2e_root / "data/test/traces.nc", engine="h5netcdf")

@@ -7,8 +7,11 @@ import xarray as xr
 from PIL import Image
 
 from conftest import assert_figure
-from sbotlab import contracts, ctrnn, figures, io, orientations
-from sbotlab.analyses import behaviour, posteval, records, roles
+from sbotlab.data import contracts, io
+from sbotlab.engine import ctrnn, orientations
+from sbotlab.plots import figures
+from sbotlab.analysis import behaviour, records, roles
+from sbotlab.stages import posteval
 from sbotlab.cli import main
 
 

@@ -1,4 +1,4 @@
-"""The robot-test trial rule (sbotlab.protocol): hand-placed trials, hand-built event sequences, and its
+"""The robot-test trial rule (sbotlab.engine.protocol): hand-placed trials, hand-built event sequences, and its
 agreement with the section 5 rule."""
 import jax
 import jax.numpy as jnp
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from placed import placed_state
-from sbotlab import ctrnn, evaluate, orientations, protocol, world
+from sbotlab.engine import ctrnn, evaluate, orientations, protocol, world
 from test_world import constant, gripper_controller
 
 KIND = {k: i for i, k in enumerate(protocol.ATTEMPT_KINDS)}

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from sbotlab import ctrnn, evaluate
-from sbotlab.analyses import selection
+from sbotlab.engine import ctrnn, evaluate
+from sbotlab.stages import selection
 
 
 def test_race_rounds_double_up_to_the_whole_set():

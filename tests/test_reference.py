@@ -1,4 +1,4 @@
-"""The reference build record (sbotlab.reference): written from a build, checked on load, shown in the book."""
+"""The reference build record (sbotlab.book.reference): written from a build, checked on load, shown in the book."""
 import copy
 import json
 import subprocess
@@ -6,7 +6,10 @@ import subprocess
 import numpy as np
 import pytest
 
-from sbotlab import chapter, cli, compare, contracts, ctrnn, reference
+from sbotlab.book import chapter, compare, reference
+from sbotlab import cli
+from sbotlab.data import contracts
+from sbotlab.engine import ctrnn
 
 
 def _record(**changes) -> dict:
@@ -102,14 +105,18 @@ def test_a_stale_record_says_which_part_of_the_code_changed():
 
 def test_the_code_digest_covers_the_result_code_and_only_it(tmp_path):
     package = tmp_path / "sbotlab"
-    (package / "analyses").mkdir(parents=True)
-    (package / "world.py").write_text("x = 1\n")
-    (package / "analyses" / "noise.py").write_text("y = 2\n")
-    (package / "chapter.py").write_text("z = 3\n")
+    for layer in ("engine", "stages", "book"):
+        (package / layer).mkdir(parents=True)
+    (package / "engine" / "world.py").write_text("x = 1\n")
+    (package / "stages" / "noise.py").write_text("y = 2\n")
+    (package / "book" / "chapter.py").write_text("z = 3\n")
     before = reference.code_digest(package)
-    (package / "chapter.py").write_text("z = 4\n")  # shows results only
+    (package / "book" / "chapter.py").write_text("z = 4\n")  # shows results only
     assert reference.code_digest(package) == before
-    (package / "analyses" / "noise.py").write_text("y = 3\n")
+    (package / "stages" / "noise.py").write_text("y = 3\n")
+    assert reference.code_digest(package) != before
+    before = reference.code_digest(package)
+    (package / "engine" / "world.py").write_text("x = 2\n")
     assert reference.code_digest(package) != before
 
 

@@ -6,7 +6,10 @@ import numpy as np
 import pytest
 
 from conftest import copy_worktree, snakemake
-from sbotlab import book_dag, config, contracts, reference, reproducibility
+from sbotlab.book import dag as book_dag, reference
+from sbotlab.settings import config
+from sbotlab.data import contracts
+from sbotlab.tools import reproducibility
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -17,7 +17,8 @@ import pytest
 
 from conftest import copy_worktree, snakemake
 from settings import run_config
-from sbotlab import evolve, io
+from sbotlab.evolution import evolve
+from sbotlab.data import io
 
 SMALL = dict(population=10, n_parents=2, copies=5, theta_n=2, trials_per_duplet=1, checkpoint_every=2)
 CLI_SMALL = [f"--{k.replace('_', '-')}={v}" for k, v in SMALL.items()]
@@ -132,7 +133,7 @@ def test_digest_of_a_bad_file_is_a_message(finished_run, tmp_path, content):
         data = finished_run[0].read_bytes()
         path.write_bytes(data[: len(data) // 2])
     for cmd in ([sys.executable, "-m", "sbotlab", "digest", path],
-                [sys.executable, "-m", "sbotlab.book", "digest", path]):
+                [sys.executable, "-m", "sbotlab.cli.book", "digest", path]):
         proc = subprocess.run(list(map(str, cmd)), capture_output=True, text=True, timeout=120)
         _one_line_error(proc.returncode, proc.stdout + proc.stderr, path)
 
@@ -150,7 +151,7 @@ def test_broken_workflow_config_is_a_message(tmp_path):
 @pytest.mark.parametrize("figure_id", ["fig5", "sbotlab-evolution-curves", "sbotlab-phases-durations",
                                        "sbotlab-trial-success"])
 def test_figures_into_a_folder_that_cannot_be_made(e2e_root, tmp_path, figure_id):
-    from sbotlab import figures
+    from sbotlab.plots import figures
 
     blocker = tmp_path / "a-file"
     blocker.write_text("not a folder")
@@ -355,7 +356,7 @@ def test_bitwise_digest_ignores_only_the_declared_volatile_attributes(finished_r
 # ------------------------------------------------------------------ stale locks
 
 def _lock_dir_with_owner(root: Path, pid: int, host=None, start="unknown") -> Path:
-    from sbotlab import locks
+    from sbotlab.tools import locks
 
     (root / locks.LOCK_DIR).mkdir(parents=True)
     (root / locks.LOCK_DIR / "0.output.lock").write_text("data/test/runs/run1.nc\n")
@@ -368,7 +369,7 @@ def _lock_dir_with_owner(root: Path, pid: int, host=None, start="unknown") -> Pa
 
 @pytest.mark.parametrize("owner", ["exited", "pid reused by another process"])
 def test_a_lock_whose_owner_is_gone_is_removed(tmp_path, owner):
-    from sbotlab import locks
+    from sbotlab.tools import locks
 
     proc = subprocess.Popen(["sleep", "30"])
     if owner == "exited":
@@ -388,7 +389,7 @@ def test_a_lock_whose_owner_is_gone_is_removed(tmp_path, owner):
 
 @pytest.mark.parametrize("owner", ["alive", "other host", "alive, start time unknown"])
 def test_a_lock_that_may_be_live_is_kept(tmp_path, owner):
-    from sbotlab import locks
+    from sbotlab.tools import locks
 
     live = subprocess.Popen(["sleep", "30"])
     try:
@@ -403,7 +404,7 @@ def test_a_lock_that_may_be_live_is_kept(tmp_path, owner):
 
 
 def test_the_owner_recorded_is_this_process(tmp_path):
-    from sbotlab import locks
+    from sbotlab.tools import locks
 
     locks.record_owner(tmp_path)
     owner = json.loads((tmp_path / locks.OWNER_FILE).read_text())

@@ -1,11 +1,14 @@
-"""The robot-test stage (sbotlab.analyses.robot_tests): profiles, RA-phases between attempts, the tables,
+"""The robot-test stage (sbotlab.stages.robot_tests): profiles, RA-phases between attempts, the tables,
 the config checks, and Table 1 as printed."""
 import numpy as np
 import pytest
 import xarray as xr
 
-from sbotlab import compare, config, contracts, paper, protocol, world
-from sbotlab.analyses import robot_tests as rt
+from sbotlab.book import compare
+from sbotlab.settings import config
+from sbotlab.data import contracts, paper
+from sbotlab.engine import protocol, world
+from sbotlab.stages import robot_tests as rt
 
 KIND = {k: i for i, k in enumerate(protocol.ATTEMPT_KINDS)}
 OUTCOME = {k: i for i, k in enumerate(protocol.OUTCOMES)}
@@ -141,7 +144,7 @@ def test_recovery_counts_connections_and_new_ra_phases():
 
 
 def test_scorecard_rows_judge_the_tables(tmp_path):
-    from sbotlab import io
+    from sbotlab.data import io
 
     ds = _dataset()
     io.write_dataset(ds, tmp_path / "robot_tests.nc", contract=contracts.ROBOT_TESTS)
@@ -181,7 +184,7 @@ def test_table1_inconsistencies_are_computed_from_the_printed_numbers():
 def test_stage_writes_the_dataset_and_the_chapter_shows_it(e2e_root):
     import re
 
-    from sbotlab import io
+    from sbotlab.data import io
     from conftest import assert_figure
 
     ds = contracts.load_robot_tests(e2e_root / "data/test/robot_tests.nc")

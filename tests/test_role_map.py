@@ -4,8 +4,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sbotlab.analyses import findings, role_map
-from sbotlab.analyses.roles import GRIPPER_L, GRIPPER_R, NO_GRIPPER
+from sbotlab.stages import findings
+from sbotlab.analysis import role_map
+from sbotlab.analysis.roles import GRIPPER_L, GRIPPER_R, NO_GRIPPER
 
 N_DUPLETS, N_DIST, N_OFF = 3, 11, 5
 
@@ -86,8 +87,8 @@ def test_controller_generations_read_every_stride_and_the_last():
 def test_the_engine_role_map_of_an_evolved_like_genotype_is_deterministic_and_shaped():
     """Noise off: the same grid twice gives the same grippers; a symmetric start at zero offsets grips nobody
     or is decided, but both robots never grip at once (codes stay valid)."""
-    from sbotlab import orientations
-    from sbotlab.ctrnn import GENOTYPE_LENGTH
+    from sbotlab.engine import orientations
+    from sbotlab.engine.ctrnn import GENOTYPE_LENGTH
 
     g = np.random.default_rng(3).uniform(-4, 4, (1, GENOTYPE_LENGTH))
     duplets = orientations.duplets(4)[:3]

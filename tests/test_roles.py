@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from sbotlab.analyses import roles
+from sbotlab.analysis import roles
 
 
 def test_all_l():

@@ -1,4 +1,4 @@
-"""The scalability stage (sbotlab.analyses.scalability): structures and shapes of hand-made grip graphs, the
+"""The scalability stage (sbotlab.stages.scalability): structures and shapes of hand-made grip graphs, the
 per-trial measures, the summaries and the verdict, the examples' rule, the stage's plumbing on a stand-in
 engine, its config and its chapter."""
 from __future__ import annotations
@@ -11,9 +11,10 @@ from typing import NamedTuple
 import numpy as np
 import pytest
 
-import sbotlab
-from sbotlab import config, contracts, io, stages
-from sbotlab.analyses import scalability as sc
+import sbotlab.engine
+from sbotlab.settings import config, sections
+from sbotlab.data import contracts, io
+from sbotlab.stages import scalability as sc
 
 from conftest import REPO
 
@@ -175,7 +176,7 @@ class Result(NamedTuple):
 
 
 def _fake_engine():
-    """sbotlab.swarm's interface: in even trials (key[1] even) robot i grips robot i + 1 at step 10 + i (one chain),
+    """sbotlab.engine.swarm's interface: in even trials (key[1] even) robot i grips robot i + 1 at step 10 + i (one chain),
     in odd ones nobody grips."""
     def ring_starts(seed, n_robots, n_trials, spacing=(25.0, 30.0), orientations=8):
         angle = 2 * np.pi * np.arange(n_robots) / n_robots
@@ -206,8 +207,8 @@ def _fake_engine():
 @pytest.fixture
 def fake_engine(monkeypatch):
     fake = _fake_engine()
-    monkeypatch.setitem(sys.modules, "sbotlab.swarm", fake)
-    monkeypatch.setattr(sbotlab, "swarm", fake, raising=False)
+    monkeypatch.setitem(sys.modules, "sbotlab.engine.swarm", fake)
+    monkeypatch.setattr(sbotlab.engine, "swarm", fake, raising=False)
     return fake
 
 
@@ -233,7 +234,7 @@ def test_the_stage_derives_its_measures_from_the_engine_s_grips(fake_engine, tmp
 
 
 def test_a_bad_config_is_refused_before_any_trial(fake_engine):
-    from sbotlab.cli import UsageError
+    from sbotlab.settings.arguments import UsageError
 
     with pytest.raises(UsageError, match="n_robots"):
         sc.scalability(np.zeros(263), {"n_robots": [1], "trials": 3, "spacing": [25.0, 30.0], "seed": 1}, 50, 1)
@@ -247,9 +248,9 @@ def test_a_bad_config_is_refused_before_any_trial(fake_engine):
 def test_every_scale_has_a_valid_section_and_the_time_cap_is_the_robot_tests_one():
     for scale in config.SCALES:
         cfg = config.workflow_config(overrides={"scale": scale})
-        section = stages.ScalabilityConfig.from_config(cfg)
+        section = sections.ScalabilityConfig.from_config(cfg)
         assert 4 in section.n_robots and 3 in section.n_robots
-    assert "time_cap" not in stages.ScalabilityConfig.keys(), "one time cap: robot_tests.time_cap"
+    assert "time_cap" not in sections.ScalabilityConfig.keys(), "one time cap: robot_tests.time_cap"
     import argparse
 
     parser = argparse.ArgumentParser()

@@ -5,8 +5,9 @@ import numpy as np
 import pytest
 
 from conftest import assert_figure
-from sbotlab import contracts, ctrnn, io
-from sbotlab.analyses import selection
+from sbotlab.data import contracts, io
+from sbotlab.engine import ctrnn
+from sbotlab.stages import selection
 from sbotlab.cli import main
 
 

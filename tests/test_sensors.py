@@ -4,7 +4,7 @@ import pytest
 import jax.numpy as jnp
 
 from placed import placed_state
-from sbotlab import sensors, world
+from sbotlab.engine import sensors, world
 
 R = 5.8
 RANGE = 50.0
@@ -188,7 +188,7 @@ def test_within_sector_is_one_rounding_of_the_exact_offset():
 def test_materialise_returns_its_values_through_a_kernel_boundary():
     import jax
 
-    from sbotlab._xla import materialise
+    from sbotlab.engine._xla import materialise
 
     def f(x, n):
         s = jnp.sin(x) * x

@@ -127,10 +127,10 @@ def slurm_jobs(env, **filters) -> dict[str, dict]:
 
 
 def digests(root, pattern="data/test/**/*.nc") -> dict[str, str]:
-    """{path relative to root: content digest}, by `python -m sbotlab.book digest`."""
+    """{path relative to root: content digest}, by `python -m sbotlab.cli.book digest`."""
     files = sorted(str(p.relative_to(root)) for p in Path(root).glob(pattern))
     assert files, f"no datasets {pattern} under {root}"
-    out = subprocess.run([sys.executable, "-m", "sbotlab.book", "digest", *files], cwd=root,
+    out = subprocess.run([sys.executable, "-m", "sbotlab.cli.book", "digest", *files], cwd=root,
                          capture_output=True, text=True, check=True).stdout
     return {path: digest for digest, path in (line.split(None, 1) for line in out.splitlines())}
 

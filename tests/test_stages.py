@@ -1,4 +1,4 @@
-"""Typed stage settings (sbotlab/stages.py): read from the resolved config, checked, and the command-line options
+"""Typed stage settings (sbotlab/settings/sections.py): read from the resolved config, checked, and the command-line options
 generated from their fields."""
 import argparse
 import json
@@ -6,12 +6,13 @@ from dataclasses import dataclass
 
 import pytest
 
-from sbotlab import cli, config, stages
-from sbotlab.config import ConfigError, knob
+from sbotlab import cli
+from sbotlab.settings import config, sections
+from sbotlab.settings.config import ConfigError, knob
 
-SECTIONS = (stages.EvolutionConfig, stages.SelectionConfig, stages.PostevalConfig, stages.SnapshotsConfig,
-            stages.RaceSampleConfig, stages.PoolRolesConfig, stages.RunFindingsConfig, stages.RoleMapConfig,
-            stages.NoiseConfig, stages.PhasesConfig, stages.RobotTestsConfig, stages.ScalabilityConfig)
+SECTIONS = (sections.EvolutionConfig, sections.SelectionConfig, sections.PostevalConfig, sections.SnapshotsConfig,
+            sections.RaceSampleConfig, sections.PoolRolesConfig, sections.RunFindingsConfig, sections.RoleMapConfig,
+            sections.NoiseConfig, sections.PhasesConfig, sections.RobotTestsConfig, sections.ScalabilityConfig)
 
 
 def _scale(name):
@@ -28,9 +29,9 @@ def test_every_section_of_every_scale_reads_back_as_it_was(scale):
 
 
 def test_evolution_embeds_the_ga_settings():
-    evo = stages.EvolutionConfig.from_config(_scale("test"))
+    evo = sections.EvolutionConfig.from_config(_scale("test"))
     assert evo.ga.population == evo.ga.n_parents * evo.ga.copies == 100
-    assert "population" in stages.EvolutionConfig.keys() and "gene_range" not in stages.EvolutionConfig.keys()
+    assert "population" in sections.EvolutionConfig.keys() and "gene_range" not in sections.EvolutionConfig.keys()
     assert evo.replace(mutation_sigma=2.0).ga.mutation_sigma == 2.0 and evo.ga.mutation_sigma == 0.5
 
 
@@ -42,7 +43,7 @@ def test_evolution_embeds_the_ga_settings():
     ({"trials": 1}, "phases.trials = 1: must be an integer >= 2"),
 ])
 def test_a_bad_section_fails_naming_the_key(change, message):
-    stage = stages.PhasesConfig if message.startswith("phases") else stages.NoiseConfig
+    stage = sections.PhasesConfig if message.startswith("phases") else sections.NoiseConfig
     section = {**_scale("test")[stage.SECTION], **change}
     section = {k: v for k, v in section.items() if v is not None}
     with pytest.raises(ConfigError, match=message):
@@ -50,14 +51,14 @@ def test_a_bad_section_fails_naming_the_key(change, message):
 
 
 def test_values_take_the_annotated_type():
-    noise = stages.NoiseConfig.from_section({"levels": [0, 1], "trials": 2, "seed": 3})
+    noise = sections.NoiseConfig.from_section({"levels": [0, 1], "trials": 2, "seed": 3})
     assert noise.levels == (0.0, 1.0) and all(type(v) is float for v in noise.levels)
     assert noise.section()["levels"] == [0.0, 1.0]
 
 
 def _parser(*uses):
     parser = argparse.ArgumentParser()
-    stages.add_options(parser, *uses)
+    sections.add_options(parser, *uses)
     return parser
 
 
@@ -65,7 +66,7 @@ def test_a_field_added_to_a_stage_dataclass_is_a_command_line_option():
     """book/extending.md's worked example: one field, one option (name, type and help from the field)."""
 
     @dataclass(frozen=True)
-    class Extended(stages.NoiseConfig):
+    class Extended(sections.NoiseConfig):
         bootstrap_resamples: int = knob("bootstrap resamples of each confidence interval")
 
     parser = _parser(Extended)
@@ -76,75 +77,75 @@ def test_a_field_added_to_a_stage_dataclass_is_a_command_line_option():
 
 
 def test_options_follow_the_annotations():
-    args = _parser(stages.EvolutionConfig).parse_args(["--no-batch-runs", "--mutation-rate", "0.5"])
+    args = _parser(sections.EvolutionConfig).parse_args(["--no-batch-runs", "--mutation-rate", "0.5"])
     assert (args.batch_runs, args.mutation_rate, args.generations) == (False, 0.5, None)
-    parser = _parser(stages.SelectionConfig)
+    parser = _parser(sections.SelectionConfig)
     assert parser.parse_args(["--method", "exhaustive"]).method == "exhaustive"
     with pytest.raises(SystemExit):
         parser.parse_args(["--method", "guess"])
-    assert _parser(stages.NoiseConfig).parse_args(["--levels", "0", "0.5"]).levels == [0.0, 0.5]
-    args = _parser(stages.RobotTestsConfig).parse_args(["--sweep", '{"profile": "red", "strengths": [0, 1]}'])
+    assert _parser(sections.NoiseConfig).parse_args(["--levels", "0", "0.5"]).levels == [0.0, 0.5]
+    args = _parser(sections.RobotTestsConfig).parse_args(["--sweep", '{"profile": "red", "strengths": [0, 1]}'])
     assert args.sweep == {"profile": "red", "strengths": [0, 1]}
 
 
 def test_an_option_names_only_the_keys_a_command_uses():
-    parser = _parser(stages.SnapshotsConfig, stages.uses(stages.PostevalConfig, "max_collisions"))
+    parser = _parser(sections.SnapshotsConfig, sections.uses(sections.PostevalConfig, "max_collisions"))
     args = parser.parse_args(["--max-collisions", "3", "--seed", "9"])
-    (snap, post), cfg = stages.from_args(args, stages.SnapshotsConfig, stages.uses(stages.PostevalConfig, "max_collisions"))
+    (snap, post), cfg = sections.from_args(args, sections.SnapshotsConfig, sections.uses(sections.PostevalConfig, "max_collisions"))
     assert (snap.seed, post.max_collisions, post.seed) == (9, 3, _scale("quick")["posteval"]["seed"])
     assert cfg["snapshots"]["seed"] == 9 and cfg["posteval"]["max_collisions"] == 3
     with pytest.raises(TypeError, match="no key theta"):
-        stages.uses(stages.PostevalConfig, "theta")
+        sections.uses(sections.PostevalConfig, "theta")
 
 
 def test_the_workflow_config_file_supplies_the_settings_and_is_embedded_unchanged(tmp_path):
     cfg = {**_scale("test"), "noise": {"levels": [0.0, 1.0], "trials": 5, "seed": 7}}
     path = tmp_path / "config.json"
     path.write_text(json.dumps(cfg))
-    args = _parser(stages.NoiseConfig).parse_args(["--workflow-config", str(path)])
-    (noise,), got = stages.from_args(args, stages.NoiseConfig)
+    args = _parser(sections.NoiseConfig).parse_args(["--workflow-config", str(path)])
+    (noise,), got = sections.from_args(args, sections.NoiseConfig)
     assert (noise.trials, noise.seed) == (5, 7) and got == cfg
 
 
 def test_an_override_is_checked_by_the_schema_and_the_cross_checks():
-    args = _parser(stages.NoiseConfig).parse_args(["--trials", "0", "--scale", "test"])
+    args = _parser(sections.NoiseConfig).parse_args(["--trials", "0", "--scale", "test"])
     with pytest.raises(cli.UsageError, match="noise.trials = 0: must be an integer >= 1"):
-        stages.from_args(args, stages.NoiseConfig)
-    args = _parser(stages.EvolutionConfig).parse_args(["--population", "99", "--scale", "test"])
+        sections.from_args(args, sections.NoiseConfig)
+    args = _parser(sections.EvolutionConfig).parse_args(["--population", "99", "--scale", "test"])
     with pytest.raises(cli.UsageError, match="evolution.population must equal evolution.n_parents x evolution.copies"):
-        stages.from_args(args, stages.EvolutionConfig)
+        sections.from_args(args, sections.EvolutionConfig)
     # a section the command does not read need not fit: few generations by hand, whatever the selection's
-    args = _parser(stages.EvolutionConfig).parse_args(["--generations", "2", "--scale", "quick"])
-    assert stages.from_args(args, stages.EvolutionConfig)[0][0].generations == 2
+    args = _parser(sections.EvolutionConfig).parse_args(["--generations", "2", "--scale", "quick"])
+    assert sections.from_args(args, sections.EvolutionConfig)[0][0].generations == 2
 
 
 def test_a_workflow_config_without_the_section_is_a_usage_error(tmp_path):
     path = tmp_path / "config.json"
     path.write_text(json.dumps({"scale": "test"}))
-    args = _parser(stages.PhasesConfig).parse_args(["--workflow-config", str(path)])
+    args = _parser(sections.PhasesConfig).parse_args(["--workflow-config", str(path)])
     with pytest.raises(cli.UsageError, match="the config has no 'phases' section"):
-        stages.from_args(args, stages.PhasesConfig)
+        sections.from_args(args, sections.PhasesConfig)
 
 
 def test_a_stage_field_without_help_is_refused():
     @dataclass(frozen=True)
-    class Careless(stages.PhasesConfig):
+    class Careless(sections.PhasesConfig):
         extra: int = 0
 
-    with pytest.raises(TypeError, match="Careless.extra is not declared with sbotlab.config.knob"):
+    with pytest.raises(TypeError, match="Careless.extra is not declared with sbotlab.settings.config.knob"):
         Careless.keys()
 
 
 @pytest.mark.parametrize("command, stage", [
-    ("evolve", stages.EvolutionConfig), ("select-chunk", stages.SelectionConfig), ("posteval", stages.PostevalConfig),
-    ("snapshots", stages.SnapshotsConfig), ("noise-sweep", stages.NoiseConfig), ("noise-breakdown", stages.NoiseConfig),
-    ("traces", stages.PhasesConfig), ("robot-tests", stages.RobotTestsConfig), ("pool-roles", stages.PoolRolesConfig),
-    ("scalability", stages.ScalabilityConfig),
+    ("evolve", sections.EvolutionConfig), ("select-chunk", sections.SelectionConfig), ("posteval", sections.PostevalConfig),
+    ("snapshots", sections.SnapshotsConfig), ("noise-sweep", sections.NoiseConfig), ("noise-breakdown", sections.NoiseConfig),
+    ("traces", sections.PhasesConfig), ("robot-tests", sections.RobotTestsConfig), ("pool-roles", sections.PoolRolesConfig),
+    ("scalability", sections.ScalabilityConfig),
 ])
 def test_every_stage_command_reads_the_workflow_config_and_offers_its_settings(command, stage):
     parser = argparse.ArgumentParser()
     cli.resolve(cli.COMMANDS[command][0])(parser)
     options = {s for a in parser._actions for s in a.option_strings}
     assert {"--workflow-config", "--scale"} <= options
-    keys = stage.run_keys() if stage is stages.EvolutionConfig else stage.keys()
+    keys = stage.run_keys() if stage is sections.EvolutionConfig else stage.keys()
     assert {"--" + k.replace("_", "-") for k in keys} <= options

@@ -9,7 +9,7 @@ from conftest import _pipeline_command
 
 @pytest.mark.parametrize("args, module", [
     ([sys.executable, "-m", "sbotlab", "evolve", "--seed=1"], "sbotlab"),
-    ([sys.executable, "-m", "sbotlab.book", "execute", "a.md"], "sbotlab.book"),
+    ([sys.executable, "-m", "sbotlab.cli.book", "execute", "a.md"], "sbotlab.cli.book"),
     (["python", "-m", "snakemake", "-n"], "snakemake"),
     ("python -m sbotlab digest a.nc", "sbotlab"),
     ([sys.executable, "-c", "print(1)"], None),

@@ -1,10 +1,10 @@
-"""The N-robot world (sbotlab.swarm): hand-placed chains, crowds and cameras, its runner, and N = 2 as today's world."""
+"""The N-robot world (sbotlab.engine.swarm): hand-placed chains, crowds and cameras, its runner, and N = 2 as today's world."""
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from sbotlab import ctrnn, evaluate, orientations, swarm, world
+from sbotlab.engine import ctrnn, evaluate, orientations, swarm, world
 from test_world import BIG, CAM1, CAM8, gripper_controller, net
 
 RADIUS = world.WorldParams().radius

@@ -11,11 +11,14 @@ import yaml
 
 from conftest import snakemake
 from placed import placed_state
-from sbotlab import contracts, evaluate, sensors, variants, world
-from sbotlab.analyses import noise, statistics
-from sbotlab.analyses.trials import condition_trials
-from sbotlab.analyses import variants as av
-from sbotlab.config import resolve
+from sbotlab.data import contracts
+from sbotlab.engine import evaluate, sensors, world
+from sbotlab.settings import variants
+from sbotlab.stages import noise
+from sbotlab.analysis import statistics
+from sbotlab.analysis.trials import condition_trials
+from sbotlab.stages import sensitivity as av
+from sbotlab.settings.config import resolve
 
 ROOT = Path(__file__).resolve().parents[1]
 STUDY = yaml.safe_load((ROOT / "config" / "sensitivity.yaml").read_text())["variants"]
@@ -143,7 +146,7 @@ def _config(variants_section):
 
 
 def _schema_validate(cfg):
-    from sbotlab.config import validate
+    from sbotlab.settings.config import validate
 
     validate(cfg)  # as workflow/rules/common.smk validates
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from conftest import assert_figure, copy_worktree, snakemake
-from sbotlab import io
+from sbotlab.data import io
 
 pytestmark = pytest.mark.slow  # every test here runs Snakemake
 
@@ -29,7 +29,7 @@ def clone(tmp_path_factory) -> Path:
         ("noise: {levels: [0.0, -0.1], trials: 10, seed: 1}", ["levels", "-0.1"]),
         ("evolution: {mutation_rate: 1.5}", ["mutation_rate", "1.5"]),
         (["scale=test", "posteval={theta_n: 8, trials_per_duplet: 0, seed: 1}"], ["trials_per_duplet"]),
-        # cross-field checks (sbotlab.config.check), also before any job
+        # cross-field checks (sbotlab.settings.config.check), also before any job
         ("noise: {levels: [0.0, 0.1, 0.1], trials: 10, seed: 1}", ["noise.levels", "0.1"]),
         (["scale=test", "selection={first_generation: 6}"], ["selection.first_generation", "evolution.generations"]),
         (["scale=test", "evolution={population: 90}"], ["evolution.population", "90", "n_parents x"]),

@@ -5,7 +5,7 @@ import jax
 import jax.numpy as jnp
 
 from placed import placed_state
-from sbotlab import ctrnn, evaluate, world
+from sbotlab.engine import ctrnn, evaluate, world
 
 GA, GG, CAM1, CAM8, GS = 0, 1, 2, 9, 10
 BIG = 50.0

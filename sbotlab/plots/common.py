@@ -12,7 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import seaborn as sns  # noqa: E402
 
-from .. import io  # noqa: E402
+from sbotlab.data import io  # noqa: E402
 
 PALETTE = sns.color_palette("colorblind")
 sns.set_theme(context="notebook", style="whitegrid", palette=PALETTE)

@@ -6,8 +6,8 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from .. import paper
-from .common import PAGE_WIDTH_IN, PALETTE, SMALL_PT, scale_caption
+from sbotlab.data import paper
+from sbotlab.plots.common import PAGE_WIDTH_IN, PALETTE, SMALL_PT, scale_caption
 
 
 def run_table(evo: xr.Dataset) -> pd.DataFrame:

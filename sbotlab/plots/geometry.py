@@ -5,7 +5,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Circle, Polygon, Wedge
 
-from .common import PAGE_WIDTH_IN, PALETTE, SMALL_PT
+from sbotlab.plots.common import PAGE_WIDTH_IN, PALETTE, SMALL_PT
 
 SECTOR_RADIUS = 16.0  # cm drawn for the camera sectors (the real range, 50 cm, would not fit)
 
@@ -55,11 +55,11 @@ def plot_geometry(world=None, alpha_deg: float = 45.0, beta_deg: float = 90.0, d
     """Two panels: (a) one s-bot with its turret, claws, GS beam and the eight camera sectors;
     (b) a starting configuration (alpha, beta) as in the paper's Fig. 2b.
 
-    Everything is drawn from ``world`` (a :class:`sbotlab.world.WorldParams`, default values when None).
+    Everything is drawn from ``world`` (a :class:`sbotlab.engine.world.WorldParams`, default values when None).
     """
-    from ..world import WorldParams
+    from sbotlab.engine.world import WorldParams
 
-    from .common import scale_caption
+    from sbotlab.plots.common import scale_caption
 
     world = world or WorldParams()
     # One panel above the other, so that the labels stay readable at the width of a page.

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import paper
-from .common import PAGE_WIDTH_IN, PALETTE, PAPER_STYLE, SMALL_PT, scale_caption
+from sbotlab.data import paper
+from sbotlab.plots.common import PAGE_WIDTH_IN, PALETTE, PAPER_STYLE, SMALL_PT, scale_caption
 
 LABELS = {"asymmetric": "asymmetric (α ≠ β)", "symmetric": "symmetric (α = β)", "symmetric+1": "symmetric + 1° (α = β + 1°)"}
 STYLES = {"asymmetric": "-", "symmetric": "--", "symmetric+1": ":"}

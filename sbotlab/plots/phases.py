@@ -9,7 +9,7 @@ import textwrap
 
 import numpy as np
 
-from .common import PAGE_WIDTH_IN, PALETTE, SMALL_PT, scale_caption
+from sbotlab.plots.common import PAGE_WIDTH_IN, PALETTE, SMALL_PT, scale_caption
 
 PHASE_COLOURS = {0: PALETTE[7], 1: PALETTE[2], 2: PALETTE[1], 3: PALETTE[3]}
 PHASE_NAMES = {0: "starting", 1: "RA", 2: "gripping", 3: "grip"}

@@ -18,8 +18,8 @@ import matplotlib.pyplot as plt
 from matplotlib.lines import Line2D
 from matplotlib.ticker import MaxNLocator
 
-from .. import paper
-from .common import PAGE_WIDTH_IN, PALETTE, PAPER_STYLE, SMALL_PT, scale_caption
+from sbotlab.data import paper
+from sbotlab.plots.common import PAGE_WIDTH_IN, PALETTE, PAPER_STYLE, SMALL_PT, scale_caption
 
 # the two kinds of Theta_8 duplet and their value of the "symmetric" variable
 DUPLET_KINDS = (("asymmetric", False), ("symmetric", True))

@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import paper
-from ..analyses import robot_tests as rt
-from .common import PAGE_WIDTH_IN, PALETTE, SMALL_PT, Animation, gif_stride, scale_caption
+from sbotlab.data import paper
+from sbotlab.stages import robot_tests as rt
+from sbotlab.plots.common import PAGE_WIDTH_IN, PALETTE, SMALL_PT, Animation, gif_stride, scale_caption
 
 ATTEMPT_LABELS = ("1st", "2nd", "3rd", "later", "failures", "unresolved")
 
@@ -90,7 +90,7 @@ def plot_sweep(ds, config=None):
 
 def animate_recovery(ds, kind: str) -> Animation:
     """The recorded recovery from a failed first attempt of ``kind`` ("I1" or "I2"), or a frame saying there is none."""
-    from .trial import animate_trial
+    from sbotlab.plots.trial import animate_trial
 
     snap = rt.as_snapshots(ds, kind)
     stride = gif_stride(int(snap.end_step.values[0])) if snap.sizes.get("trial") else 4

@@ -16,8 +16,8 @@ import matplotlib.pyplot as plt
 from matplotlib.colors import ListedColormap
 from matplotlib.patches import Patch
 
-from .. import paper
-from .common import PALETTE, PAPER_STYLE, SMALL_PT, scale_caption
+from sbotlab.data import paper
+from sbotlab.plots.common import PALETTE, PAPER_STYLE, SMALL_PT, scale_caption
 
 GRIP_COLOURS = {"none": "0.88", "L": PALETTE[0], "R": PALETTE[1]}  # gripper -1, 0, 1
 SHARES = (("zero_noise_role_ratio", "(α, β): zero-noise role ratio"),
@@ -82,7 +82,7 @@ def plot_role_map(rm, config):
 
 def plot_run_findings(rf, config):
     """Every (run, generation) controller: symmetric success x asymmetric role ratio, and both by generation."""
-    from ..analyses.records import per_controller
+    from sbotlab.analysis.records import per_controller
 
     pc = per_controller(rf)
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(7.5, 4.2))

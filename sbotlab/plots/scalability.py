@@ -15,8 +15,8 @@ import textwrap
 
 import numpy as np
 
-from ..analyses import scalability as sc
-from .common import PAGE_WIDTH_IN, PALETTE, SMALL_PT, Animation, arena_axes, gif_stride, scale_caption
+from sbotlab.stages import scalability as sc
+from sbotlab.plots.common import PAGE_WIDTH_IN, PALETTE, SMALL_PT, Animation, arena_axes, gif_stride, scale_caption
 
 SHAPE_NS = (3, 4)  # the numbers of robots whose shapes are shown
 
@@ -117,8 +117,8 @@ def animate_example(ds, kind: str, title: str, fps: int = 8) -> Animation:
     """An example trial of N robots, one frame every ``gif_stride`` steps, the last held a second."""
     import matplotlib.pyplot as plt
 
-    from ..world import WorldParams
-    from .trial import draw_robot
+    from sbotlab.engine.world import WorldParams
+    from sbotlab.plots.trial import draw_robot
 
     found = _example(ds, kind)
     if found is None:

@@ -23,8 +23,8 @@ import numpy as np
 import matplotlib.pyplot as plt
 from matplotlib.patches import Circle, Polygon
 
-from ..world import WorldParams
-from .common import PAGE_WIDTH_IN, PALETTE, SMALL_PT, Animation, arena_axes, scale_caption
+from sbotlab.engine.world import WorldParams
+from sbotlab.plots.common import PAGE_WIDTH_IN, PALETTE, SMALL_PT, Animation, arena_axes, scale_caption
 
 _W = WorldParams()
 ROBOT_COLORS = {"L": PALETTE[0], "R": PALETTE[1]}
@@ -143,7 +143,7 @@ def snapshots_figure(snap, example="success", config=None):
 
     The steps are ``phase_step``: for a successful trial whose detected phases
     include an RA phase (``phases_detected``), the middle step of each detected
-    phase (``sbotlab.analyses.posteval.phase_snapshot_steps``); otherwise fixed
+    phase (``sbotlab.stages.posteval.phase_snapshot_steps``); otherwise fixed
     fractions of the trial (``snapshot_steps``), titled by time.  If no
     trial of that kind was recorded, the figure shows the other kind under a
     title that says so, or only a message.

@@ -2,9 +2,9 @@
 from __future__ import annotations
 
 
-from .. import paper
-from .common import PAGE_WIDTH_IN, PALETTE, PAPER_STYLE, SMALL_PT, fit_to_page, scale_caption
-from .noise import _symlog_threshold
+from sbotlab.data import paper
+from sbotlab.plots.common import PAGE_WIDTH_IN, PALETTE, PAPER_STYLE, SMALL_PT, fit_to_page, scale_caption
+from sbotlab.plots.noise import _symlog_threshold
 
 
 def plot_noise_curves(ds, config=None):

@@ -8,8 +8,8 @@
 # change here: drop book/<name>.md in, list it in book/_toc.yml.
 # `book` then builds the HTML with execution off and warnings as errors, from
 # book/ and the executed notebooks in book/_executed/<scale>/ (the defaults of
-# `python -m sbotlab.book build`).
-from sbotlab import book_dag  # imports no JAX, so DAG parsing stays fast
+# `python -m sbotlab.cli.book build`).
+from sbotlab.book import dag as book_dag# imports no JAX, so DAG parsing stays fast
 
 BOOK_SRC = "book"
 # The pages: every chapter, or those on the stages after selection when the build analyses the reference
@@ -44,7 +44,7 @@ if CHOSEN == "evolved":
             runtime=10,
             mem_mb=2000,
         shell:
-            "{params.python} -m sbotlab.bench --json {params.size} > {output}.tmp 2> {log} && mv {output}.tmp {output}"
+            "{params.python} -m sbotlab.tools.bench --json {params.size} > {output}.tmp 2> {log} && mv {output}.tmp {output}"
 
 
 rule book_notebook:
@@ -69,7 +69,7 @@ rule book_notebook:
         runtime=30,
         mem_mb=4000,
     shell:
-        "{params.python} -m sbotlab.book execute {input.notebook} {output} --scale {params.scale} > {log} 2>&1"
+        "{params.python} -m sbotlab.cli.book execute {input.notebook} {output} --scale {params.scale} > {log} 2>&1"
 
 
 rule book:
@@ -96,7 +96,7 @@ rule book:
         runtime=20,
         mem_mb=4000,
     shell:
-        "{params.python} -m sbotlab.book build --scale {params.scale} --toc {params.toc} --out {output} > {log} 2>&1"
+        "{params.python} -m sbotlab.cli.book build --scale {params.scale} --toc {params.toc} --out {output} > {log} 2>&1"
 
 
 ALL_TARGETS.append(BOOK_HTML)

@@ -3,7 +3,7 @@
 # reads (kept in its params), the reconstruction variants' input and
 # parameter functions (workflow/rules/variants.smk) and the figures' input
 # function (workflow/rules/figures.smk).  Functions only, no rules.
-# A job's command reads its settings from the config file (sbotlab/stages.py);
+# A job's command reads its settings from the config file (sbotlab/settings/sections.py);
 # a rule passes that file and paths only.
 import json
 import os
@@ -14,18 +14,18 @@ from types import SimpleNamespace
 
 from snakemake.exceptions import WorkflowError
 
-from sbotlab.config import BATCH_EVOLUTION_KEYS
-from sbotlab.config import build_name
-from sbotlab.config import chosen as chosen_controller
-from sbotlab.config import check as check_config
-from sbotlab.config import checkpoint_tag
-from sbotlab.config import resolve as resolve_config
-from sbotlab.config import validate as validate_config
-from sbotlab.datacheck import workflow_stop
-from sbotlab.locks import clear_stale_lock, record_owner
-from sbotlab import figures as _figures
-from sbotlab import reference as _reference
-from sbotlab import variants as _variants
+from sbotlab.settings.config import BATCH_EVOLUTION_KEYS
+from sbotlab.settings.config import build_name
+from sbotlab.settings.config import chosen as chosen_controller
+from sbotlab.settings.config import check as check_config
+from sbotlab.settings.config import checkpoint_tag
+from sbotlab.settings.config import resolve as resolve_config
+from sbotlab.settings.config import validate as validate_config
+from sbotlab.tools.datacheck import workflow_stop
+from sbotlab.tools.locks import clear_stale_lock, record_owner
+from sbotlab.plots import figures as _figures
+from sbotlab.book import reference as _reference
+from sbotlab.settings import variants as _variants
 
 _resolved = resolve_config(config)
 config.clear()
@@ -34,7 +34,7 @@ validate_config(config)  # workflow/schemas/config.schema.yaml: a line per bad k
 check_config(config)  # cross-field checks: before any job starts, like the schema's
 
 # A snakemake killed on this machine leaves its lock behind; a plain rerun
-# removes it once the process that held it is gone (sbotlab/locks.py).
+# removes it once the process that held it is gone (sbotlab/tools/locks.py).
 clear_stale_lock()
 
 SCALE = config["scale"]
@@ -43,7 +43,7 @@ SCALE = config["scale"]
 CHOSEN = chosen_controller(config)
 BUILD = build_name(config)  # the outputs' folder name: the scale, or '<scale>-reference'
 DATA = f"data/{BUILD}"
-REFERENCE_RECORD = str(_reference.RECORD)  # the committed reference build's record (sbotlab/reference.py)
+REFERENCE_RECORD = str(_reference.RECORD)  # the committed reference build's record (sbotlab/book/reference.py)
 if CHOSEN == "reference":
     try:  # a missing or damaged record stops the workflow before any job starts
         _reference.load(REFERENCE_RECORD)
@@ -52,7 +52,7 @@ if CHOSEN == "reference":
 
 # No job may read a damaged dataset (truncated, or breaking its contract), and Snakemake must not
 # delete the outputs of the jobs it would rerun around it: stop before planning any, naming each
-# file and its rebuild command (sbotlab/datacheck.py).  Jobs of a run re-parse this file: not there.
+# file and its rebuild command (sbotlab/tools/datacheck.py).  Jobs of a run re-parse this file: not there.
 if not (workflow.remote_exec or workflow.subprocess_exec):
     _damaged = workflow_stop(DATA)
     if _damaged:
@@ -88,7 +88,7 @@ conda_env = "../envs/sbotlab.yaml"  # relative to workflow/rules/
 
 def write_workflow_config():
     """Write each resolved config of PROVENANCE_FILES that is missing or changed (atomically)."""
-    from sbotlab.io import write_bytes_atomic
+    from sbotlab.data.io import write_bytes_atomic
 
     for path, text in PROVENANCE_FILES.items():
         if not Path(path).exists() or Path(path).read_text() != text:
@@ -120,9 +120,9 @@ def settings(**sections):
 
 
 def engine_runtime_minutes(rule):
-    """Snakemake's ``runtime`` for an engine job: its trials (sbotlab.estimate.job_trials) at ~0.3 ms each on
+    """Snakemake's ``runtime`` for an engine job: its trials (sbotlab.tools.estimate.job_trials) at ~0.3 ms each on
     one core, doubled, plus 5 min."""
-    from sbotlab.estimate import job_trials
+    from sbotlab.tools.estimate import job_trials
 
     trials = job_trials(rule, config, config["evolution"]["runs"], 1.0)
     return max(10, int(trials * 3e-4 / 60 * 2) + 5)
@@ -187,5 +187,5 @@ def noise_params():
 
 
 def figure_datasets(wc):
-    """The datasets figure ``wc.figure`` is drawn from (sbotlab.figures.FIGURES), in data/<scale>/."""
+    """The datasets figure ``wc.figure`` is drawn from (sbotlab.plots.figures.FIGURES), in data/<scale>/."""
     return _figures.dataset_paths(wc.figure, DATA)

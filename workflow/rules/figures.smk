@@ -1,4 +1,4 @@
-# Stage 'figures': every figure of sbotlab.figures.FIGURES, by its ID: the
+# Stage 'figures': every figure of sbotlab.plots.figures.FIGURES, by its ID: the
 # paper's (fig3, fig4a, fig4b, fig5) and ours (sbotlab-<name>).  A still figure
 # is figures/<scale>/<ID>.png with a PDF beside it (rule `figure`), an
 # animation figures/<scale>/<ID>.gif (rule `animation`); both run

@@ -5,8 +5,8 @@
 # method: racing drops clearly worse members after slices of the trial set.
 # The pool is split into `chunks` parallel jobs, merged by select_merge.
 SEL = config["selection"]
-from sbotlab.config import workflow_config
-from sbotlab.estimate import chunk_runtime_minutes, default_pooled_runs
+from sbotlab.settings.config import workflow_config
+from sbotlab.tools.estimate import chunk_runtime_minutes, default_pooled_runs
 
 SELECTION_CHUNKS = [f"{DATA}/selection/chunk{k}.nc" for k in range(SEL["chunks"])]
 

@@ -1,5 +1,5 @@
 # Stage 'variants': the sensitivity study (book/sensitivity.md).  Each entry of
-# the config's `variants:` section (sbotlab/variants.py) re-runs evolution,
+# the config's `variants:` section (sbotlab/settings/variants.py) re-runs evolution,
 # selection, post-evaluation, the noise sweep and its breakdown, and the phase
 # analysis under its own overrides, into data/<scale>/variants/<name>/.  The
 # stage rules are reused as they are (`use rule ... with:`); only paths and

@@ -14,7 +14,7 @@ $defs:
   world:
     type: object
     additionalProperties: false
-    description: "sbotlab.world.WorldParams fields (units as there: cm, s, radians); noise_scale and max_collisions are set by each stage"
+    description: "sbotlab.engine.world.WorldParams fields (units as there: cm, s, radians); noise_scale and max_collisions are set by each stage"
     properties:
       radius: {$ref: "#/$defs/length"}
       wheel_base: {$ref: "#/$defs/length"}
@@ -219,7 +219,7 @@ properties:
       seed: {$ref: "#/$defs/seed"}
   variants:
     type: object
-    description: "reconstruction variants (sbotlab/variants.py): name -> overrides; run into data/<scale>/variants/<name>/"
+    description: "reconstruction variants (sbotlab/settings/variants.py): name -> overrides; run into data/<scale>/variants/<name>/"
     propertyNames: {pattern: "^[a-z][a-z0-9_]*$", not: {const: baseline}}
     additionalProperties:
       type: [object, "null"]

@@ -1,0 +1,198 @@
+"""Every figure the workflow draws, in one table: ``sbotlab figure ID DATASET... --out PATH``.
+
+``FIGURES`` maps a figure's ID to its plotting function and the datasets it
+is drawn from.  The ID is the name of the file the workflow writes:
+``figures/<scale>/<ID>.png`` with a PDF beside it, or ``<ID>.gif`` for an
+animation.  The paper's figures keep their paper IDs (``fig3``, ``fig4a``,
+``fig4b``, ``fig5``); the Table 1 comparison and every figure of our own are
+``sbotlab-<name>``.
+
+One convention for all of them:
+
+* ``plot_*(dataset, config) -> matplotlib Figure`` (written as PNG + PDF by
+  ``plots.common.save_figure``);
+* ``animate_*(dataset, config) -> plots.common.Animation`` (written as a GIF
+  by ``plots.common.save_animation``).
+
+A figure of several datasets takes them in the order the entry lists them,
+then ``config``: the resolved workflow config (``--workflow-config``), else
+the one stored in the first dataset.  Functions are named ``"module:function"``
+and imported only when a figure is drawn, so reading the table (as the
+Snakefile does) imports no plotting library.  To add a figure: write the
+function, add one row here and one to the figure map in docs/figures.md
+(``tests/test_figures.py`` checks that the two agree); the workflow's rules
+``figure`` and ``animation`` (``workflow/rules/figures.smk``) pick it up.
+
+The book calls the plotting functions themselves, not this command.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from sbotlab.data import contracts
+from sbotlab.settings.arguments import UsageError, load_workflow_config, resolve, writable_output
+from sbotlab.data.contracts import Contract
+
+
+@dataclass(frozen=True)
+class FigureSpec:
+    plot: str  # "module:function": plot_*(dataset..., config) -> Figure, or animate_*(...) -> Animation
+    datasets: tuple[Contract, ...]
+    help: str
+    paper: str = ""  # the paper's figure or table it reproduces ("" for a figure of our own)
+
+    @property
+    def function_name(self) -> str:
+        return self.plot.partition(":")[2]
+
+    @property
+    def is_animation(self) -> bool:
+        return self.function_name.startswith("animate_")
+
+    @property
+    def suffixes(self) -> tuple[str, ...]:
+        """The files a figure is written as: PNG + PDF, or a GIF for an animation."""
+        return (".gif",) if self.is_animation else (".png", ".pdf")
+
+
+def _figure(plot, datasets, help, paper=""):
+    return FigureSpec(plot, tuple(datasets), help, paper)
+
+
+_P = "sbotlab.plots."
+FIGURES: dict[str, FigureSpec] = {
+    # the paper's figures
+    "fig3": _figure(_P + "trial:plot_snapshots", [contracts.SNAPSHOTS],
+                    "snapshots of a successful trial", "Fig. 3"),
+    "fig4a": _figure(_P + "posteval:plot_success_rate", [contracts.POSTEVAL],
+                     "success rate per duplet, asymmetric and symmetric starts", "Fig. 4a"),
+    "fig4b": _figure(_P + "posteval:plot_role_ratio", [contracts.POSTEVAL],
+                     "role ratio per duplet, asymmetric and symmetric starts", "Fig. 4b"),
+    "fig5": _figure(_P + "noise:plot_noise_sweep", [contracts.NOISE_SWEEP],
+                    "mean fitness and success rate against the noise factor", "Fig. 5"),
+    "sbotlab-robot-tests-attempts": _figure(_P + "robot_tests:plot_attempts", [contracts.ROBOT_TESTS],
+                                            "attempts to connect per condition, beside the paper's Table 1",
+                                            "Table 1"),
+    # figures of our own
+    "sbotlab-evolution-curves": _figure(_P + "evolution:plot_evolution_curves", [contracts.EVOLUTION],
+                                        "best and mean fitness of every run by generation"),
+    "sbotlab-run-table": _figure(_P + "evolution:plot_run_table", [contracts.EVOLUTION],
+                                 "one row per run: best fitness, first generation with F = 100"),
+    "sbotlab-selection-pool": _figure(_P + "posteval:plot_selection", [contracts.SELECTION],
+                                      "the selection pool's mean fitness by generation, the chosen member"),
+    "sbotlab-posteval-heatmaps": _figure(_P + "posteval:plot_heatmaps", [contracts.POSTEVAL],
+                                         "success rate and which robot grips over (alpha, beta)"),
+    "sbotlab-snapshots-failure": _figure(_P + "trial:plot_snapshots_failure", [contracts.SNAPSHOTS],
+                                         "Fig. 3's panels for the recorded failed trial"),
+    "sbotlab-trial-success": _figure(_P + "trial:animate_trial_success", [contracts.SNAPSHOTS],
+                                     "the successful trial animated"),
+    "sbotlab-trial-failure": _figure(_P + "trial:animate_trial_failure", [contracts.SNAPSHOTS],
+                                     "the failed trial animated"),
+    "sbotlab-phases-durations": _figure(_P + "phases:plot_durations", [contracts.PHASES],
+                                        "phase durations, RA skips and the RA heading oscillation"),
+    "sbotlab-phases-activation": _figure(_P + "phases:plot_activation", [contracts.PHASES],
+                                         "mean neuron activation by role and phase"),
+    "sbotlab-phases-example": _figure(_P + "phases:plot_example", [contracts.PHASES],
+                                      "every neuron of both robots in one trial, phases shaded"),
+    "sbotlab-phases-symmetry": _figure(_P + "phases:plot_symmetry", [contracts.PHASES],
+                                       "symmetry breaking of the hidden states, role predictability"),
+    "sbotlab-robot-tests-sweep": _figure(_P + "robot_tests:plot_sweep", [contracts.ROBOT_TESTS],
+                                         "robot-test outcomes against the perception profile's strength"),
+    "sbotlab-robot-tests-recovery-i1": _figure(_P + "robot_tests:animate_recovery_i1", [contracts.ROBOT_TESTS],
+                                               "a recovery after an I1 inaccuracy, animated"),
+    "sbotlab-robot-tests-recovery-i2": _figure(_P + "robot_tests:animate_recovery_i2", [contracts.ROBOT_TESTS],
+                                               "a recovery after an I2 inaccuracy, animated"),
+    "sbotlab-scalability-success": _figure(_P + "scalability:plot_success", [contracts.SCALABILITY],
+                                           "N robots: one structure, any grip and the largest structure against N"),
+    "sbotlab-scalability-shapes": _figure(_P + "scalability:plot_shapes", [contracts.SCALABILITY],
+                                          "N robots: the final structures' shapes for N = 3 and N = 4"),
+    "sbotlab-scalability-structure": _figure(_P + "scalability:animate_structure", [contracts.SCALABILITY],
+                                             "N robots forming a structure, animated"),
+    "sbotlab-scalability-failure": _figure(_P + "scalability:animate_failure", [contracts.SCALABILITY],
+                                           "N robots not forming one structure, animated"),
+    "sbotlab-role-map": _figure(_P + "roles:plot_role_map", [contracts.ROLE_MAP],
+                                "who grips over the start distance with noise off, and what decides the role"),
+    "sbotlab-run-findings": _figure(_P + "roles:plot_run_findings", [contracts.RUN_FINDINGS],
+                                    "every run's best controller: symmetric success x asymmetric role ratio"),
+    "sbotlab-variants-noise": _figure(_P + "variants:plot_noise_curves", [contracts.VARIANTS_SUMMARY],
+                                      "symmetric success against noise, one line per reconstruction variant"),
+}
+
+
+def spec(figure_id: str) -> FigureSpec:
+    """The table's entry for ``figure_id``; KeyError naming the known IDs otherwise."""
+    try:
+        return FIGURES[figure_id]
+    except KeyError:
+        raise KeyError(f"unknown figure {figure_id!r}; known: {', '.join(FIGURES)}") from None
+
+
+def ids(animations: bool | None = None) -> list[str]:
+    """The figure IDs, in the table's order; only animations (True) or only still figures (False)."""
+    return [i for i, s in FIGURES.items() if animations is None or s.is_animation == animations]
+
+
+def output_files(figure_id: str) -> list[str]:
+    """The file names (in ``figures/<scale>/``) the workflow writes for ``figure_id``."""
+    return [figure_id + suffix for suffix in spec(figure_id).suffixes]
+
+
+def dataset_paths(figure_id: str, data_dir: str) -> list[str]:
+    """The datasets ``figure_id`` is drawn from, as paths in ``data_dir`` (the workflow's ``data/<scale>``)."""
+    return [f"{data_dir}/{c.path}" for c in spec(figure_id).datasets]
+
+
+def draw(figure_id: str, datasets, config=None):
+    """The Figure (or Animation) of ``figure_id`` drawn from the dataset objects ``datasets``."""
+    return resolve(spec(figure_id).plot)(*datasets, config)
+
+
+def make_figure(figure_id: str, inputs, out, config=None) -> list:
+    """Open ``inputs`` under their contracts, draw ``figure_id`` and write it to ``out`` atomically.
+
+    A still figure is written as ``out`` (PNG) with a PDF beside it, an animation as a GIF.
+    Returns the written paths.
+    """
+    from sbotlab.data.io import dataset_config
+    from sbotlab.plots.common import save_animation, save_figure
+
+    entry = spec(figure_id)
+    if len(inputs) != len(entry.datasets):
+        raise ValueError(f"figure {figure_id!r} takes {len(entry.datasets)} dataset(s) "
+                         f"({', '.join(c.path for c in entry.datasets)}), got {len(inputs)}")
+    datasets = [contract.load(path) for contract, path in zip(entry.datasets, inputs)]
+    drawn = draw(figure_id, datasets, config or dataset_config(datasets[0]))
+    return [save_animation(drawn, out)] if entry.is_animation else save_figure(drawn, out)
+
+
+def figure_arguments(p):
+    p.add_argument("name", metavar="ID", help="figure to draw; 'list' prints every ID with its dataset(s)")
+    p.add_argument("inputs", nargs="*", metavar="DATASET")
+    p.add_argument("--out", help="output path: .png (a .pdf is written beside it), or .gif for an animation")
+    p.add_argument("--workflow-config", default=None, help="resolved workflow config, for captions")
+    return run
+
+
+def run(args) -> int:
+    if args.name == "list":
+        for figure_id, entry in FIGURES.items():
+            datasets = " ".join(c.path for c in entry.datasets)
+            paper = f" ({entry.paper})" if entry.paper else ""
+            print(f"{figure_id}: {datasets}: {entry.help}{paper}")
+        return 0
+    if args.name not in FIGURES:
+        raise UsageError(f"unknown figure {args.name!r}; 'sbotlab figure list' names them")
+    entry = FIGURES[args.name]
+    if not args.out or not args.inputs:
+        raise UsageError("figure: give the input dataset(s) and --out")
+    if len(args.inputs) != len(entry.datasets):
+        raise UsageError(f"figure {args.name!r} takes {len(entry.datasets)} dataset(s) "
+                         f"({', '.join(c.path for c in entry.datasets)}), got {len(args.inputs)}")
+    wanted = entry.suffixes[0]
+    if not args.out.endswith(wanted):
+        raise UsageError(f"figure {args.name!r} is written as {' + '.join(entry.suffixes)}: --out must end in {wanted}")
+    out = writable_output(args.out)
+    config = load_workflow_config(args.workflow_config)
+    for path in make_figure(args.name, args.inputs, out, config):
+        print(f"wrote {path}")
+    return 0
