@@ -1,7 +1,7 @@
 # The sensitivity study of book/sensitivity.md: one variant per open modelling
 # choice, each run with the scale's own settings (override sizes on the command
 # line).  Use with:  snakemake --cores 2 --configfile config/sensitivity.yaml
-# Angles are radians, as in sbotlab.world.WorldParams.
+# Angles are radians, as in sbotlab.engine.world.WorldParams.
 variants:
   motor_relative:
     description: "motor noise relative, Z(o) (1 + U[-0.1, 0.1]), instead of Z(o) + U[-0.1, 0.1]"

@@ -85,7 +85,7 @@ robot_tests:
     # G30 with the collision response of section 6.1's account: after a penalised collision the
     # robots are moved 6 cm apart instead of only reverting the step (book/reconstruction.md)
     sim-G30-apart: {distance: 30, profile: nominal, reposition_gap: 6}
-  profiles:              # perturbations of the nominal sensors (sbotlab/analyses/robot_tests.py)
+  profiles:              # perturbations of the nominal sensors (sbotlab/stages/robot_tests.py)
     nominal: {}
     blue: {camera_distance_gain: 1.15, camera_range: 42, angle_noise_extra: 1.5, gs_miss_rate: 0.02}
     red: {camera_distance_gain: 0.9, angle_noise_extra: 3.0, gs_miss_rate: 0.1}
