@@ -21,7 +21,7 @@ import jax
 import jax.numpy as jnp
 
 from sbotlab.settings import config as workflow_config
-from sbotlab.engine import ctrnn, fitness, orientations, world
+from sbotlab.engine import ctrnn, fitness, loop, orientations, world
 from sbotlab.data import io
 from sbotlab.data.seeds import is_seed
 
@@ -189,13 +189,14 @@ def _split_keys(key_data):
     return pair[:, 0], pair[:, 1]
 
 
-def _freeze(done, old, new):
-    """Finished trials keep their final state (done has the batch shape, which trails)."""
-    return jax.tree.map(lambda o, n: jnp.where(done, o, n), old, new)
-
-
 # State fields the per-trial results are computed from.
 _RESULT_STATE = ("pos", "t", "n_collisions", "n_contacts", "gripper", "gs_steps", "done")
+
+
+def _step_results(params, s, run_keys):
+    """One step; a finished trial keeps only what the results read (network, headings and gripper may run on
+    unseen: masking the whole state measured about 30 % slower)."""
+    return loop.keep_finished(s.done, s, world.step(params, s, run_keys)[0], _RESULT_STATE)
 
 
 @jax.jit
@@ -205,16 +206,7 @@ def _run_rows(nets, row_genotype, alpha, beta, distance, keys, w):
     params = world.Params(net=net, world=w)
     reset_keys, run_keys = _split_keys(keys)
     state = world.with_firing(params, world.reset(params, reset_keys, alpha, beta, distance))
-
-    def body(carry):
-        s, t = carry
-        new, _ = world.step(params, s, run_keys)
-        # Freeze only what the results read: a finished trial's other state
-        # (network, headings, gripper) may run on unseen.  Masking the whole
-        # state measured about 30 % slower.
-        return new._replace(**{k: jnp.where(s.done, getattr(s, k), getattr(new, k)) for k in _RESULT_STATE}), t + 1
-
-    final, _ = jax.lax.while_loop(lambda c: ~jnp.all(c[0].done), body, (state, jnp.int32(0)))
+    final, _ = loop.until_done(lambda s: _step_results(params, s, run_keys), state)
     return (
         world.distance_between(final),
         final.n_collisions,
@@ -297,13 +289,8 @@ def _advance_blocks(nets, row_genotype, state, run_keys, w, n_steps, n_blocks):
         net = jax.tree.map(lambda p: jnp.take(p, rg, axis=-1), nets)
         params = world.Params(net=net, world=w)
 
-        def body(c):
-            s, i = c
-            new, _ = world.step(params, s, keys)
-            return new._replace(**{k: jnp.where(s.done, getattr(s, k), getattr(new, k)) for k in _RESULT_STATE}), i + 1
-
         s0 = world.with_firing(params, s0)
-        s1, i = jax.lax.while_loop(lambda c: (c[1] < n_steps) & ~jnp.all(c[0].done), body, (s0, jnp.int32(0)))
+        s1, i = loop.until_done(lambda s: _step_results(params, s, keys), s0, max_steps=n_steps)
         s1 = s1._replace(firing=None)
         full = jax.tree.map(lambda x, y: jax.lax.dynamic_update_index_in_dim(x, y, b, axis=x.ndim - 2), full, s1)
         return full, steps.at[b].set(i)
@@ -552,15 +539,15 @@ def _record_rows(net, alpha, beta, distance, keys, w, max_steps):
     reset_keys, run_keys = _split_keys(keys)
     state = world.reset(params, reset_keys, alpha, beta, distance)
 
-    def body(s, t):
+    def advance(s):
         new, info = world.step(params, s, run_keys)
         active = ~s.done
-        new = _freeze(s.done, s, new)
+        new = loop.keep_finished(s.done, s, new)
         frame = (new.pos, new.head, new.aperture, new.y, info.inputs, info.outputs,
                  info.collision & active, info.contact & active, active)
         return new, frame
 
-    final, frames = jax.lax.scan(body, state, jnp.arange(max_steps))
+    final, frames = loop.recorded(advance, state, max_steps)
     # scan stacks steps first; put the trial (batch) axis first for the dataset.
     frames = tuple(jnp.moveaxis(f, -1, 0) for f in frames)
     return jnp.moveaxis(state.pos, -1, 0), jnp.moveaxis(state.head, -1, 0), frames, (final.gripper, final.t, final.n_collisions)

@@ -50,7 +50,7 @@ from sbotlab.engine import _jaxsetup  # noqa: F401
 import jax
 import jax.numpy as jnp
 
-from sbotlab.engine import ctrnn, evaluate, sensors, world
+from sbotlab.engine import ctrnn, evaluate, loop, sensors, world
 
 OUTCOMES = ("success", "failure", "unresolved")  # outcome codes 0, 1, 2
 ATTEMPT_KINDS = ("none", "I1", "I2", "success")  # attempt_kind codes 0..3
@@ -231,7 +231,7 @@ def rollout(params: world.Params, state: world.State, key, rule: ProtocolRule):
         return {"heading": sensors.atan2(s.head[:, 1], s.head[:, 0]), "distance": world.distance_between(s),
                 "pos": s.pos, "aperture": s.aperture, "collision": collision}
 
-    def body(carry, _):
+    def advance(carry):
         s, m = carry
         new, info = world.step(params, s, key)
         if rule.reposition_gap > 0:
@@ -240,12 +240,12 @@ def rollout(params: world.Params, state: world.State, key, rule: ProtocolRule):
         # world.step's own end (grip, collision limit, time cap) is in the monitor's too.
         new = new._replace(done=new_m.done)
         collision = info.collision & ~m.done
-        s, m = evaluate._freeze(m.done, (s, m), (new, new_m))
+        s, m = loop.keep_finished(m.done, (s, m), (new, new_m))
         return (s, m), trace(s, collision)
 
     first = trace(state, jnp.zeros(jnp.shape(state.t), bool))
-    (final, m), frames = jax.lax.scan(body, (state, m), None, length=int(rule.time_cap))
-    return final, m, jax.tree.map(lambda a, b: jnp.concatenate([a[None], b]), first, frames)
+    (final, m), frames = loop.recorded(advance, (state, m), rule.time_cap, first)
+    return final, m, frames
 
 
 @partial(jax.jit, static_argnums=(6,))

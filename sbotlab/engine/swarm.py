@@ -78,7 +78,7 @@ import numpy as np
 import jax
 import jax.numpy as jnp
 
-from sbotlab.engine import ctrnn, evaluate, sensors, world
+from sbotlab.engine import ctrnn, evaluate, loop, sensors, world
 from sbotlab.engine._xla import materialise
 from sbotlab.engine.orientations import theta
 from sbotlab.data.seeds import is_seed
@@ -432,7 +432,7 @@ def advancing(params, run_keys):
     """One step of a run: ``state -> (state, info)``, a finished trial keeping its results (_RESULT_STATE)."""
     def advance(s):
         new, info = step(params, s, run_keys)
-        return new._replace(**{k: jnp.where(s.done, getattr(s, k), getattr(new, k)) for k in _RESULT_STATE}), info
+        return loop.keep_finished(s.done, s, new, _RESULT_STATE), info
 
     return advance
 
@@ -446,14 +446,16 @@ def _run_rows(net, pos, alpha, keys, w, n_frames: int):
     advance = advancing(params, run_keys)
     frames = None
     if n_frames:
-        def body(s, _):
-            s = advance(s)[0]
-            return s, (s.pos, s.head, s.aperture)
+        def frame(s):
+            return s.pos, s.head, s.aperture
 
-        final, frames = jax.lax.scan(body, state, None, length=n_frames)
-        frames = tuple(jnp.concatenate([a[None], b]) for a, b in zip((state.pos, state.head, state.aperture), frames))
+        def recording(s):
+            s = advance(s)[0]
+            return s, frame(s)
+
+        final, frames = loop.recorded(recording, state, n_frames, frame(state))
     else:
-        final = jax.lax.while_loop(lambda s: ~jnp.all(s.done), lambda s: advance(s)[0], state)
+        final, _ = loop.until_done(lambda s: advance(s)[0], state)
     return final.grip_step, final.n_collisions, final.t, frames
 
 
