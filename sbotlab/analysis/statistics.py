@@ -44,16 +44,21 @@ def wilson(k, n, z: float = Z95):
     return centre - half, centre + half
 
 
-def median_ci(values, seed: int = 0, resamples: int = BOOTSTRAP_RESAMPLES):
-    """Median of the finite values and its 95 % percentile-bootstrap interval (resampling the values)."""
+def median_ci(values, seed: int = 0, resamples: int = BOOTSTRAP_RESAMPLES, level: float = CI_LEVEL):
+    """Median of the finite values and its percentile-bootstrap interval (resampling the values): (median, low, high)."""
     v = np.asarray(values, np.float64)
     v = v[np.isfinite(v)]
     if len(v) == 0:
         return float("nan"), float("nan"), float("nan")
     rng = np.random.default_rng(seed)
     meds = np.median(v[rng.integers(0, len(v), (resamples, len(v)))], axis=1)
-    lo, hi = np.quantile(meds, [0.025, 0.975])
+    lo, hi = np.quantile(meds, _tails(level))
     return float(np.median(v)), float(lo), float(hi)
+
+
+def _tails(level: float) -> list[float]:
+    # 0.95 -> [0.025, 0.975] exactly ((1 - 0.95) / 2 is 0.025000000000000022 in floats)
+    return [round((1 - level) / 2, 12), round((1 + level) / 2, 12)]
 
 
 def paired_tie(f_member, f_chosen, z: float = Z95):
@@ -62,6 +67,45 @@ def paired_tie(f_member, f_chosen, z: float = Z95):
     mean = float(d.mean())
     half = float(z * d.std(ddof=1) / np.sqrt(len(d))) if len(d) > 1 else float("inf")
     return mean, half, bool(abs(mean) <= half)
+
+
+def binomial_ci(k: int, n: int, level: float = CI_LEVEL) -> tuple[float, float]:
+    """Clopper-Pearson (exact) interval of a share ``k`` of ``n`` ((nan, nan) when n = 0): the scorecard's, for
+    shares of trials and of runs.  The scalability and sensitivity datasets hold :func:`wilson` intervals."""
+    from scipy.stats import beta
+
+    k, n = int(k), int(n)
+    if n <= 0:
+        return float("nan"), float("nan")
+    if not 0 <= k <= n:
+        raise ValueError(f"a count of {k} out of {n} is impossible")
+    a = (1 - level) / 2
+    lo = 0.0 if k == 0 else float(beta.ppf(a, k, n - k + 1))
+    hi = 1.0 if k == n else float(beta.ppf(1 - a, k + 1, n - k))
+    return lo, hi
+
+
+def bootstrap_median_rate(successes, n_trials: int, level: float = CI_LEVEL, n_boot: int = BOOTSTRAP_RESAMPLES,
+                          seed: int = 0) -> tuple[float, float, float]:
+    """Median over units of a success rate, with a two-level bootstrap interval.
+
+    ``successes`` holds one count per unit (a duplet), each out of ``n_trials``.
+    Each bootstrap sample redraws the units with replacement and then each
+    unit's trials (a binomial draw at its observed rate), so the interval
+    covers both the spread between duplets and the sampling of their trials.
+    Returns (median, low, high).
+    """
+    k = np.asarray(successes, dtype=float)
+    k = k[np.isfinite(k)]
+    if len(k) == 0 or n_trials <= 0:
+        return float("nan"), float("nan"), float("nan")
+    rates = k / n_trials
+    rng = np.random.default_rng(seed)
+    units = rng.integers(0, len(k), size=(n_boot, len(k)))
+    redrawn = rng.binomial(int(n_trials), rates[units]) / n_trials
+    meds = np.median(redrawn, axis=1)
+    lo, hi = np.quantile(meds, _tails(level))
+    return float(np.median(rates)), float(lo), float(hi)
 
 
 # ---------------------------------------------------------------- spectra

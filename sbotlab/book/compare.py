@@ -23,12 +23,14 @@ import numpy as np
 
 from sbotlab.data import contracts, paper
 
+from sbotlab.analysis.statistics import CI_LEVEL, binomial_ci, bootstrap_median_rate, median_ci
+
 REPRODUCED = "reproduced"
 NOT_REPRODUCED = "not reproduced"
 NOT_COMPARABLE = "not comparable at this scale"
 VERDICTS = (REPRODUCED, NOT_REPRODUCED, NOT_COMPARABLE)
 
-LEVEL = 0.95  # every interval in the book is a 95 % interval
+LEVEL = CI_LEVEL  # every interval in the book is a 95 % interval
 # The fewest trials behind a rate (per duplet, per condition and level) for a verdict.
 MIN_TRIALS = 20
 # The fewest units (duplets, successful trials, runs) a median or a share is taken over.
@@ -37,7 +39,6 @@ MIN_UNITS = 5
 FLAT_TOLERANCE = 10.0
 # "Over 10 %", read off a log plot with about one point per half decade: within a factor of 3.5.
 THRESHOLD_FACTOR = 3.5
-N_BOOTSTRAP = 2000
 
 
 @dataclass(frozen=True)
@@ -62,54 +63,6 @@ class Verdict:
 # --------------------------------------------------------------------------- intervals
 
 
-def binomial_ci(k: int, n: int, level: float = LEVEL) -> tuple[float, float]:
-    """Clopper-Pearson interval of a share ``k`` of ``n`` ((nan, nan) when n = 0)."""
-    from scipy.stats import beta
-
-    k, n = int(k), int(n)
-    if n <= 0:
-        return float("nan"), float("nan")
-    if not 0 <= k <= n:
-        raise ValueError(f"a count of {k} out of {n} is impossible")
-    a = (1 - level) / 2
-    lo = 0.0 if k == 0 else float(beta.ppf(a, k, n - k + 1))
-    hi = 1.0 if k == n else float(beta.ppf(1 - a, k + 1, n - k))
-    return lo, hi
-
-
-def bootstrap_median_rate(successes, n_trials: int, level: float = LEVEL, n_boot: int = N_BOOTSTRAP,
-                          seed: int = 0) -> tuple[float, float, float]:
-    """Median over units of a success rate, with a two-level bootstrap interval.
-
-    ``successes`` holds one count per unit (a duplet), each out of ``n_trials``.
-    Each bootstrap sample redraws the units with replacement and then each
-    unit's trials (a binomial draw at its observed rate), so the interval
-    covers both the spread between duplets and the sampling of their trials.
-    Returns (median, low, high).
-    """
-    k = np.asarray(successes, dtype=float)
-    k = k[np.isfinite(k)]
-    if len(k) == 0 or n_trials <= 0:
-        return float("nan"), float("nan"), float("nan")
-    rates = k / n_trials
-    rng = np.random.default_rng(seed)
-    units = rng.integers(0, len(k), size=(n_boot, len(k)))
-    redrawn = rng.binomial(int(n_trials), rates[units]) / n_trials
-    meds = np.median(redrawn, axis=1)
-    a = (1 - level) / 2
-    return float(np.median(rates)), float(np.quantile(meds, a)), float(np.quantile(meds, 1 - a))
-
-
-def bootstrap_median(values, level: float = LEVEL, n_boot: int = N_BOOTSTRAP, seed: int = 0):
-    """Median of ``values`` (NaNs dropped) with a percentile bootstrap interval: (median, low, high)."""
-    v = np.asarray(values, dtype=float)
-    v = v[np.isfinite(v)]
-    if len(v) == 0:
-        return float("nan"), float("nan"), float("nan")
-    rng = np.random.default_rng(seed)
-    meds = np.median(v[rng.integers(0, len(v), size=(n_boot, len(v)))], axis=1)
-    a = (1 - level) / 2
-    return float(np.median(v)), float(np.quantile(meds, a)), float(np.quantile(meds, 1 - a))
 
 
 # --------------------------------------------------------------------------- verdicts
@@ -318,7 +271,7 @@ def posteval_claims(n_success, n_trials: int, role_ratio, symmetric) -> dict[str
             verdict = Verdict(NOT_COMPARABLE, f"{int(mask.sum())} duplets, {MIN_UNITS} needed")
         out[f"median success rate, {name} starts (Fig. 4a)"] = (f"about {_pct(target)}", f"{_pct(med)}{_ci(lo, hi)}",
                                                                 verdict)
-    med_a, lo_a, hi_a = bootstrap_median(rr[~sym])
+    med_a, lo_a, hi_a = median_ci(rr[~sym])
     v_a = band_verdict(med_a, lo_a, hi_a, (0.9, 1.0), n=int(np.median(n_success[~sym])) if (~sym).any() else 0,
                        min_n=MIN_TRIALS, what="successes per duplet (median)")
     out["median role ratio, asymmetric starts (Fig. 4b)"] = (
@@ -326,7 +279,7 @@ def posteval_claims(n_success, n_trials: int, role_ratio, symmetric) -> dict[str
     typical = n_success[sym][n_success[sym] > 0]
     n_typ = int(np.median(typical)) if len(typical) else 0
     coin_hi = fair_coin_ratio_high(n_typ)
-    med_s, lo_s, hi_s = bootstrap_median(rr[sym])
+    med_s, lo_s, hi_s = median_ci(rr[sym])
     v_s = band_verdict(med_s, lo_s, hi_s, (0.5, coin_hi if _finite(coin_hi) else 0.5), n=n_typ, min_n=MIN_TRIALS,
                        what="successes per duplet (median)")
     out["median role ratio, symmetric starts (Fig. 4b)"] = (
