@@ -18,9 +18,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from sbotlab.settings import config, sections
-from sbotlab.evolution import evolve
 from sbotlab.data import io
+from sbotlab.evolution import evolve
+from sbotlab.settings import config, sections
 from sbotlab.tools.machine import cpu_model
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -1,8 +1,8 @@
 """Stage settings for tests: the test scale's, with a test's changes on top."""
 from pathlib import Path
 
-from sbotlab.settings import config, sections
 from sbotlab.evolution import evolve
+from sbotlab.settings import config, sections
 
 REPO = Path(__file__).resolve().parents[1]
 TEST_SCALE = config.resolve({"scale": "test"}, scales_dir=REPO / "config" / "scales")

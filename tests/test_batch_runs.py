@@ -6,10 +6,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sbotlab.settings import config as cfg
+from sbotlab.data import io
 from sbotlab.engine import evaluate
 from sbotlab.evolution import evolve
-from sbotlab.data import io
+from sbotlab.settings import config as cfg
 
 from settings import run_config
 from test_evolve import CLI_SMALL, SMALL, _cli, _kill_when

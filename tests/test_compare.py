@@ -8,8 +8,8 @@ import pytest
 import xarray as xr
 
 from sbotlab.book import compare
-from sbotlab.data import contracts, io
 from sbotlab.book.compare import NOT_COMPARABLE, NOT_REPRODUCED, REPRODUCED
+from sbotlab.data import contracts, io
 
 # ----------------------------------------------------------------- intervals
 

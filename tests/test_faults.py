@@ -17,11 +17,11 @@ import pytest
 from conftest import copy_worktree, snakemake
 from settings import run_config
 from sbotlab import cli
-from sbotlab.settings import config
 from sbotlab.data import contracts, io
-from sbotlab.tools import datacheck, locks
 from sbotlab.engine import evaluate, world
 from sbotlab.evolution import evolve
+from sbotlab.settings import config
+from sbotlab.tools import datacheck, locks
 
 SMALL = dict(population=10, n_parents=2, copies=5, theta_n=2, trials_per_duplet=1, checkpoint_every=1)
 

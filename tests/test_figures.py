@@ -12,8 +12,8 @@ from PIL import Image
 
 from conftest import REPO, assert_figure
 from sbotlab import cli
-from sbotlab.plots import figures
 from sbotlab.data import io
+from sbotlab.plots import figures
 from sbotlab.plots.common import Animation
 
 # Coordinates a fixture needs beyond Contract.build's fill-ins: the labels the plots select by.

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sbotlab.data import contracts, io
-from sbotlab.stages import findings
 from sbotlab.analysis import records
+from sbotlab.data import contracts, io
 from sbotlab.engine.ctrnn import GENOTYPE_LENGTH
+from sbotlab.stages import findings
 
 THETA_N, TRIALS, SEED = 4, 6, 11
 

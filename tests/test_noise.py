@@ -6,10 +6,10 @@ import pytest
 import xarray as xr
 
 from conftest import assert_figure
+from sbotlab.analysis import statistics, trials
 from sbotlab.data import contracts, io
 from sbotlab.engine import ctrnn, evaluate
 from sbotlab.stages import noise
-from sbotlab.analysis import statistics, trials
 
 
 def random_genotype(seed):

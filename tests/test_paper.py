@@ -8,10 +8,10 @@ from pathlib import Path
 import yaml
 
 from sbotlab import cli
-from sbotlab.settings import config, sections
+from sbotlab.data import paper
 from sbotlab.engine import fitness, world
 from sbotlab.evolution import ga
-from sbotlab.data import paper
+from sbotlab.settings import config, sections
 
 SCALE = yaml.safe_load((Path(__file__).resolve().parents[1] / "config/scales/paper.yaml").read_text())
 

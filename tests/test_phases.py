@@ -6,9 +6,9 @@ import pytest
 import xarray as xr
 
 from conftest import assert_figure
+from sbotlab.analysis import behaviour, statistics, trials
 from sbotlab.data import contracts
 from sbotlab.engine import ctrnn
-from sbotlab.analysis import behaviour, statistics, trials
 from sbotlab.stages import phases
 
 DT = 0.2

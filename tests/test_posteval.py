@@ -7,12 +7,12 @@ import xarray as xr
 from PIL import Image
 
 from conftest import assert_figure
+from sbotlab.analysis import behaviour, records, roles
+from sbotlab.cli import main
 from sbotlab.data import contracts, io
 from sbotlab.engine import ctrnn, orientations
 from sbotlab.plots import figures
-from sbotlab.analysis import behaviour, records, roles
 from sbotlab.stages import posteval
-from sbotlab.cli import main
 
 
 def random_genotype(seed=3):

@@ -6,8 +6,8 @@ import subprocess
 import numpy as np
 import pytest
 
-from sbotlab.book import chapter, compare, reference
 from sbotlab import cli
+from sbotlab.book import chapter, compare, reference
 from sbotlab.data import contracts
 from sbotlab.engine import ctrnn
 

@@ -7,8 +7,8 @@ import pytest
 
 from conftest import copy_worktree, snakemake
 from sbotlab.book import dag as book_dag, reference
-from sbotlab.settings import config
 from sbotlab.data import contracts
+from sbotlab.settings import config
 from sbotlab.tools import reproducibility
 
 REPO = Path(__file__).resolve().parents[1]

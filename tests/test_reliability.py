@@ -17,8 +17,8 @@ import pytest
 
 from conftest import copy_worktree, snakemake
 from settings import run_config
-from sbotlab.evolution import evolve
 from sbotlab.data import io
+from sbotlab.evolution import evolve
 
 SMALL = dict(population=10, n_parents=2, copies=5, theta_n=2, trials_per_duplet=1, checkpoint_every=2)
 CLI_SMALL = [f"--{k.replace('_', '-')}={v}" for k, v in SMALL.items()]

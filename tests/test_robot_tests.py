@@ -5,9 +5,9 @@ import pytest
 import xarray as xr
 
 from sbotlab.book import compare
-from sbotlab.settings import config
 from sbotlab.data import contracts, paper
 from sbotlab.engine import protocol, world
+from sbotlab.settings import config
 from sbotlab.stages import robot_tests as rt
 
 KIND = {k: i for i, k in enumerate(protocol.ATTEMPT_KINDS)}

@@ -4,9 +4,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sbotlab.stages import findings
 from sbotlab.analysis import role_map
 from sbotlab.analysis.roles import GRIPPER_L, GRIPPER_R, NO_GRIPPER
+from sbotlab.stages import findings
 
 N_DUPLETS, N_DIST, N_OFF = 3, 11, 5
 

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 import sbotlab.engine
-from sbotlab.settings import config, sections
 from sbotlab.data import contracts, io
+from sbotlab.settings import config, sections
 from sbotlab.stages import scalability as sc
 
 from conftest import REPO

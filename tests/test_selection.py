@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 from conftest import assert_figure
+from sbotlab.cli import main
 from sbotlab.data import contracts, io
 from sbotlab.engine import ctrnn
 from sbotlab.stages import selection
-from sbotlab.cli import main
 
 
 def make_evolution(runs=(1, 2, 3), generations=6, reached=(False, False, False), max_fitness=(3.0, 5.0, 4.0), seed=0):

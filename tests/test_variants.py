@@ -11,14 +11,14 @@ import yaml
 
 from conftest import snakemake
 from placed import placed_state
+from sbotlab.analysis import statistics
+from sbotlab.analysis.trials import condition_trials
 from sbotlab.data import contracts
 from sbotlab.engine import evaluate, sensors, world
 from sbotlab.settings import variants
-from sbotlab.stages import noise
-from sbotlab.analysis import statistics
-from sbotlab.analysis.trials import condition_trials
-from sbotlab.stages import sensitivity as av
 from sbotlab.settings.config import resolve
+from sbotlab.stages import noise
+from sbotlab.stages import sensitivity as av
 
 ROOT = Path(__file__).resolve().parents[1]
 STUDY = yaml.safe_load((ROOT / "config" / "sensitivity.yaml").read_text())["variants"]

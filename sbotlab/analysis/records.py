@@ -15,9 +15,9 @@ import warnings
 import numpy as np
 import xarray as xr
 
-from sbotlab.data import paper
 from sbotlab.analysis import roles
 from sbotlab.analysis.trials import theta_trials
+from sbotlab.data import paper
 
 POSTEVAL_MAX_COLLISIONS = 1
 END_CRITERION = (

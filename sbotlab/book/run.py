@@ -18,8 +18,8 @@ from pathlib import Path
 
 import yaml
 
-from sbotlab.book.dag import BOOK_DIR, TOC, chapters, is_notebook
 from sbotlab.book.chapter import ROOT_ENV, SCALE_ENV
+from sbotlab.book.dag import BOOK_DIR, TOC, chapters, is_notebook
 
 CELL_TIMEOUT_S = 1800
 # Text that must never appear in a built page.

@@ -20,10 +20,10 @@ from sbotlab.engine import _jaxsetup  # noqa: F401
 import jax
 import jax.numpy as jnp
 
-from sbotlab.settings import config as workflow_config
-from sbotlab.engine import ctrnn, fitness, loop, orientations, world
 from sbotlab.data import io
 from sbotlab.data.seeds import is_seed
+from sbotlab.engine import ctrnn, fitness, loop, orientations, world
+from sbotlab.settings import config as workflow_config
 
 PAD_MULTIPLE = 64
 MAX_CHUNK = 4096  # rows per compiled batch; a multiple of PAD_MULTIPLE

@@ -78,10 +78,10 @@ import numpy as np
 import jax
 import jax.numpy as jnp
 
+from sbotlab.data.seeds import is_seed
 from sbotlab.engine import ctrnn, evaluate, loop, sensors, world
 from sbotlab.engine._xla import materialise
 from sbotlab.engine.orientations import theta
-from sbotlab.data.seeds import is_seed
 
 ROWS_PER_CALL = 512  # the most trials per compiled call: a multiple of evaluate.PAD_MULTIPLE
 SPACING_RANGE = (25.0, 30.0)  # cm between ring neighbours: the two-robot start distances

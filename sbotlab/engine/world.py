@@ -24,8 +24,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from sbotlab.engine import ctrnn, sensors
 from sbotlab.data import paper
+from sbotlab.engine import ctrnn, sensors
 from sbotlab.engine._xla import materialise
 
 DEG = np.pi / 180.0

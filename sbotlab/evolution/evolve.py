@@ -25,12 +25,12 @@ import numpy as np
 import xarray as xr
 
 from sbotlab.data import contracts, io
-from sbotlab.evolution import ga
+from sbotlab.data.seeds import is_seed
 from sbotlab.engine import orientations
+from sbotlab.engine.ctrnn import GENOTYPE_LENGTH
+from sbotlab.evolution import ga
 from sbotlab.settings import sections
 from sbotlab.settings.arguments import UsageError, load_workflow_config, writable_output
-from sbotlab.engine.ctrnn import GENOTYPE_LENGTH
-from sbotlab.data.seeds import is_seed
 from sbotlab.settings.sections import EvolutionConfig
 
 F_MAX = 100.0

@@ -30,8 +30,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from sbotlab.data import contracts
-from sbotlab.settings.arguments import UsageError, load_workflow_config, resolve, writable_output
 from sbotlab.data.contracts import Contract
+from sbotlab.settings.arguments import UsageError, load_workflow_config, resolve, writable_output
 
 
 @dataclass(frozen=True)

@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 
 from sbotlab.data import paper
-from sbotlab.stages import robot_tests as rt
 from sbotlab.plots.common import PAGE_WIDTH_IN, PALETTE, SMALL_PT, Animation, gif_stride, scale_caption
+from sbotlab.stages import robot_tests as rt
 
 ATTEMPT_LABELS = ("1st", "2nd", "3rd", "later", "failures", "unresolved")
 

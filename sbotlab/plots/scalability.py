@@ -15,8 +15,8 @@ import textwrap
 
 import numpy as np
 
-from sbotlab.stages import scalability as sc
 from sbotlab.plots.common import PAGE_WIDTH_IN, PALETTE, SMALL_PT, Animation, arena_axes, gif_stride, scale_caption
+from sbotlab.stages import scalability as sc
 
 SHAPE_NS = (3, 4)  # the numbers of robots whose shapes are shown
 

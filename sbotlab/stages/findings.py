@@ -25,15 +25,15 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from sbotlab.data import contracts
-from sbotlab.settings.arguments import UsageError, writable_output
-from sbotlab.data.io import write_dataset
 from sbotlab.analysis import role_map as rmap
 from sbotlab.analysis import roles
 from sbotlab.analysis.behaviour import detected_phases
 from sbotlab.analysis.records import per_controller, run_attrs
 from sbotlab.analysis.statistics import bootstrap_mean_ci
 from sbotlab.analysis.trials import CONDITIONS, condition_trials, theta_trials, trace_trials
+from sbotlab.data import contracts
+from sbotlab.data.io import write_dataset
+from sbotlab.settings.arguments import UsageError, writable_output
 
 
 def controller_generations(n_generations: int, stride: int) -> np.ndarray:

@@ -35,11 +35,11 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from sbotlab.data import contracts
-from sbotlab.settings.arguments import writable_output
-from sbotlab.data.io import write_dataset
 from sbotlab.analysis.statistics import BOOTSTRAP_RESAMPLES, CI_LEVEL, bootstrap_mean_ci
 from sbotlab.analysis.trials import CONDITIONS, OFFSET_DEG, condition_trials, load_chosen_genotype
+from sbotlab.data import contracts
+from sbotlab.data.io import write_dataset
+from sbotlab.settings.arguments import writable_output
 
 SYMMETRY_CHECK_TRIALS = 64
 

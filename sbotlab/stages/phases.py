@@ -29,12 +29,12 @@ from typing import NamedTuple
 import numpy as np
 import xarray as xr
 
-from sbotlab.data import contracts
-from sbotlab.settings.arguments import UsageError, load_workflow_config, writable_output
-from sbotlab.data.io import write_dataset
 from sbotlab.analysis.behaviour import PHASES, PhaseRule, detect_trial, trace_signals
 from sbotlab.analysis.statistics import NFFT, cv_accuracy, dominant_frequency
 from sbotlab.analysis.trials import load_chosen_genotype, trace_trials
+from sbotlab.data import contracts
+from sbotlab.data.io import write_dataset
+from sbotlab.settings.arguments import UsageError, load_workflow_config, writable_output
 
 ROLES = ("gripper", "grippee")
 TRACE_CONDITIONS = ("asymmetric", "symmetric")

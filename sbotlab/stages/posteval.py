@@ -27,12 +27,12 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from sbotlab.data import contracts, paper
-from sbotlab.settings.arguments import UsageError, check_positive, writable_output
-from sbotlab.data.io import write_dataset
 from sbotlab.analysis.behaviour import detected_phases
 from sbotlab.analysis.records import POSTEVAL_MAX_COLLISIONS, posteval_dataset, run_attrs
 from sbotlab.analysis.trials import theta_trials
+from sbotlab.data import contracts, paper
+from sbotlab.data.io import write_dataset
+from sbotlab.settings.arguments import UsageError, check_positive, writable_output
 
 # the five moments Fig. 3 shows (the behavioural phases are sbotlab.analysis.behaviour.PHASES)
 SNAPSHOT_PHASES = ("initial", "starting", "role allocation", "gripping", "grip")

@@ -50,12 +50,12 @@ import json
 import numpy as np
 import xarray as xr
 
-from sbotlab.data import contracts, paper
-from sbotlab.engine import evaluate, orientations, protocol
-from sbotlab.settings.arguments import UsageError, writable_output
-from sbotlab.data.io import write_dataset
 from sbotlab.analysis.behaviour import PhaseRule, oscillating, turning_rate
 from sbotlab.analysis.trials import load_chosen_genotype
+from sbotlab.data import contracts, paper
+from sbotlab.data.io import write_dataset
+from sbotlab.engine import evaluate, orientations, protocol
+from sbotlab.settings.arguments import UsageError, writable_output
 
 PROFILE_FIELDS = ("camera_distance_gain", "camera_distance_bias", "camera_range", "angle_noise_extra", "gs_miss_rate")
 OUTCOME_FLAGS = {"flag_values": np.arange(len(protocol.OUTCOMES), dtype=np.int8),

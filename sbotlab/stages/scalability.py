@@ -48,11 +48,11 @@ from collections import Counter
 import numpy as np
 import xarray as xr
 
-from sbotlab.data import contracts, paper
-from sbotlab.settings.arguments import UsageError, writable_output
-from sbotlab.data.io import write_dataset
 from sbotlab.analysis.statistics import bootstrap_mean_ci, median_ci, wilson
 from sbotlab.analysis.trials import load_chosen_genotype
+from sbotlab.data import contracts, paper
+from sbotlab.data.io import write_dataset
+from sbotlab.settings.arguments import UsageError, writable_output
 
 EXAMPLES = ("structure", "failure")  # the animated trials: one that formed one structure, one that did not
 EXAMPLE_N = 4  # robots in the animated trials (the configured N closest to it)

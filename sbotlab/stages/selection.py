@@ -41,12 +41,12 @@ import time
 import numpy as np
 import xarray as xr
 
-from sbotlab.data import contracts, paper
-from sbotlab.tools import machine
-from sbotlab.settings.arguments import UsageError, check_positive, load_workflow_config, writable_output
-from sbotlab.tools.estimate import paper_selection_core_hours
-from sbotlab.data.io import DatasetError, write_dataset
 from sbotlab.analysis.trials import theta_trials
+from sbotlab.data import contracts, paper
+from sbotlab.data.io import DatasetError, write_dataset
+from sbotlab.settings.arguments import UsageError, check_positive, load_workflow_config, writable_output
+from sbotlab.tools import machine
+from sbotlab.tools.estimate import paper_selection_core_hours
 
 EVOLUTION_VARS = ("best_genotype", "best_fitness", "reached_F100", "max_fitness")
 CHUNK_VARS = ("mean_fitness", "success_rate", "duplet_mean_fitness", "duplet_success_rate")

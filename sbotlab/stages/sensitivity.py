@@ -21,13 +21,13 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from sbotlab.data import contracts
-from sbotlab.settings.arguments import UsageError, writable_output
-from sbotlab.data.io import DatasetError, write_dataset
-from sbotlab.settings.variants import BASELINE
 from sbotlab.analysis.behaviour import PhaseRule, detect_trial, sign_change_events, trace_signals
 from sbotlab.analysis.records import DOES_BOTH, does_both, per_controller, posteval_dataset
 from sbotlab.analysis.statistics import median_ci, paired_tie, wilson
+from sbotlab.data import contracts
+from sbotlab.data.io import DatasetError, write_dataset
+from sbotlab.settings.arguments import UsageError, writable_output
+from sbotlab.settings.variants import BASELINE
 
 TIE_LEVEL = 0.95
 RATIO_OF_ASYMMETRIC = 0.95  # the noise factor at which symmetric success reaches 95 % of asymmetric

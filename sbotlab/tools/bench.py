@@ -32,8 +32,8 @@ os.environ.setdefault("PJRT_NPROC", "1")
 from sbotlab.engine import _jaxsetup  # noqa: F401
 import jax
 
-from sbotlab.engine import ctrnn, evaluate, orientations
 from sbotlab.data import paper
+from sbotlab.engine import ctrnn, evaluate, orientations
 from sbotlab.tools.machine import cpu_model, device_description
 
 

@@ -67,8 +67,8 @@ kernelspec:
 
 ```{code-cell} ipython3
 import numpy as np, pandas as pd, matplotlib.pyplot as plt, xarray as xr
-from sbotlab.book import chapter
 from sbotlab import plots
+from sbotlab.book import chapter
 fig, ax = plt.subplots()
 ax.plot(np.arange(100))
 chapter.show_figure(fig, "a sample figure")
