@@ -103,6 +103,48 @@ def test_chunk_runtime_estimate_grows_with_the_pool():
     assert estimate.chunk_runtime_minutes(cfg) == 18 + 5
 
 
+def test_the_recorded_traces_are_the_phase_stage_s_engine_work():
+    quick = _config("quick")
+    assert estimate.job_trials("traces", quick, 1, 1.0) == estimate.RECORDED_TRIAL_COST * quick["phases"]["trials"]
+    assert estimate.job_trials("phases", quick, 1, 1.0) == 0  # it analyses the traces
+
+
+def test_runtime_grows_with_the_work_and_has_a_floor():
+    paper = _config("paper")
+    assert estimate.job_runtime_minutes("posteval", paper) == estimate.RUNTIME_FLOOR_MINUTES
+    # 10,000 generations x 4,000 trials x 3e-4 s, doubled, plus 5 min; all 20 runs in one job: 20 times the work
+    assert estimate.job_runtime_minutes("evolve", paper) == 400 + 5
+    assert estimate.job_runtime_minutes("variant_evolve_runs_x", paper) == 20 * 400 + 5
+    # A robot-test trial runs to the time cap: twice the cap, twice the work
+    big = cfg.merge(paper, {"robot_tests": {"trials_per_duplet": 1000}})
+    longer = cfg.merge(big, {"robot_tests": {"time_cap": 2 * big["robot_tests"]["time_cap"]}})
+    once, twice = (estimate.job_runtime_minutes("robot_tests", c) - estimate.RUNTIME_START_MINUTES for c in (big, longer))
+    assert once > estimate.RUNTIME_FLOOR_MINUTES and twice in (2 * once - 1, 2 * once)  # rounded up
+
+
+@pytest.mark.slow
+def test_every_engine_rule_asks_snakemake_for_the_estimator_s_runtime(tmp_path):
+    """One work formula: the runtime each engine rule gives a cluster is job_runtime_minutes of the trials
+    the estimator counts, at the paper scale (where no rule sits at the floor by accident of size)."""
+    from conftest import copy_worktree
+
+    import re
+
+    root = copy_worktree(tmp_path / "repo")
+    paper = _config("paper")
+    seen = {}
+    for block in re.split(r"\n(?=rule \w+:\n)", estimate._dry_run(root, "--config", "scale=paper")):
+        head, runtime = re.match(r"rule (\w+):\n", block), re.search(r"runtime=(\d+)", block)
+        if head and runtime:
+            seen[head.group(1)] = int(runtime.group(1))
+    engine = {rule: minutes for rule, minutes in seen.items()
+              if estimate.base_rule(rule) in estimate.ENGINE_RULES and rule not in ("race_sample", "book_engine_speed")}
+    assert {"evolve", "select_chunk", "posteval", "traces", "robot_tests", "scalability", "run_findings"} <= set(engine)
+    want = {rule: estimate.job_runtime_minutes(rule, paper) for rule in engine}
+    assert engine == want
+    assert seen["evolve"] > estimate.RUNTIME_FLOOR_MINUTES and seen["select_chunk"] > estimate.RUNTIME_FLOOR_MINUTES
+
+
 def _evolution_with_steps(per_trial, population=10, theta_n=2, trials_per_duplet=2):
     """An evolution dataset whose runs recorded ``per_trial`` (runs x generations) mean steps per trial."""
     import json

@@ -3,9 +3,9 @@
 Each trial is fully described by its duplet, its starting distance and its
 key.  Keys are counter-based: folded from (seed, stream..., duplet index,
 repeat), so a trial's noise never depends on which batch or process ran it.
-Batches are padded to a multiple of ``PAD_MULTIPLE`` rows: XLA's CPU code
-takes other paths for small or ragged batches, and padding makes every row
-bitwise equal to the same row in any other batch.
+Batches are padded to a multiple of ``PAD_MULTIPLE`` rows
+(:mod:`sbotlab.engine.rows`), so every row is bitwise equal to the same row
+in any other batch.
 """
 from __future__ import annotations
 
@@ -23,10 +23,9 @@ import jax.numpy as jnp
 from sbotlab.data import io
 from sbotlab.data.seeds import is_seed
 from sbotlab.engine import ctrnn, fitness, loop, orientations, world
+from sbotlab.engine.rows import MAX_CHUNK, PAD_MULTIPLE, padded_rows
 from sbotlab.settings import config as workflow_config
 
-PAD_MULTIPLE = 64
-MAX_CHUNK = 4096  # rows per compiled batch; a multiple of PAD_MULTIPLE
 DISTANCE_RANGE = (25.0, 30.0)
 
 
@@ -222,7 +221,7 @@ def _padded_chunks(n_rows: int):
     for start in range(0, n_rows, MAX_CHUNK):
         stop = min(start + MAX_CHUNK, n_rows)
         size = stop - start
-        yield start, stop, -(-size // PAD_MULTIPLE) * PAD_MULTIPLE
+        yield start, stop, padded_rows(size)
 
 
 def _pad(a, size):

@@ -33,7 +33,7 @@ one attempt, as an observer of the real robots would count them.
 
 ``run(genotype, trials, rule, world_overrides)`` runs every trial through
 the same batched, jitted path as the other stages (per-trial keys, batches
-padded to a multiple of ``evaluate.PAD_MULTIPLE``), so each trial's result
+padded to a multiple of ``rows.PAD_MULTIPLE``), so each trial's result
 is independent of the batch it ran in.  Besides each trial's outcome it
 returns, per attempt, its kind and its first and last step, and per step
 each robot's heading and the centre distance, from which
@@ -51,11 +51,12 @@ import jax
 import jax.numpy as jnp
 
 from sbotlab.engine import ctrnn, evaluate, loop, sensors, world
+from sbotlab.engine.rows import TRAJECTORY_ROWS_PER_CALL as ROWS_PER_CALL
+from sbotlab.engine.rows import padded_rows
 
 OUTCOMES = ("success", "failure", "unresolved")  # outcome codes 0, 1, 2
 ATTEMPT_KINDS = ("none", "I1", "I2", "success")  # attempt_kind codes 0..3
 NO_COLLISION_LIMIT = 2**30  # a collision count no trial reaches
-ROWS_PER_CALL = 512  # the most trials per compiled call: a multiple of evaluate.PAD_MULTIPLE
 
 
 class ProtocolRule(NamedTuple):
@@ -201,17 +202,6 @@ class Result(NamedTuple):
     end: np.ndarray  # (N, max_attempts) last step of each attempt, -1 if none
     heading: np.ndarray  # (N, time_cap + 1, 2) degree, world frame (frozen after the end)
     distance: np.ndarray  # (N, time_cap + 1) cm, centre to centre
-
-
-def padded_rows(n: int) -> int:
-    """Rows one call of ``n`` trials (at most ROWS_PER_CALL) computes: ``n`` rounded up to evaluate.PAD_MULTIPLE."""
-    return -(-int(n) // evaluate.PAD_MULTIPLE) * evaluate.PAD_MULTIPLE
-
-
-def computed_rows(n: int) -> int:
-    """Rows :func:`run` computes for ``n`` trials: calls of ROWS_PER_CALL, the last one padded."""
-    full, rest = divmod(int(n), ROWS_PER_CALL)
-    return full * ROWS_PER_CALL + (padded_rows(rest) if rest else 0)
 
 
 def rollout(params: world.Params, state: world.State, key, rule: ProtocolRule):

@@ -65,7 +65,7 @@ those of ``world.step`` (tests/test_swarm.py).
 
 Arrays are (robot, component..., *batch) as in sbotlab.engine.world, any batch
 axes last.  ``run`` runs every trial through one batched, jitted path, each
-trial with its own key, in batches padded to ``evaluate.PAD_MULTIPLE``
+trial with its own key, in batches padded to ``rows.PAD_MULTIPLE``
 rows, so a trial's result never depends on its batch.
 """
 from __future__ import annotations
@@ -82,8 +82,9 @@ from sbotlab.data.seeds import is_seed
 from sbotlab.engine import ctrnn, evaluate, loop, sensors, world
 from sbotlab.engine._xla import materialise
 from sbotlab.engine.orientations import theta
+from sbotlab.engine.rows import TRAJECTORY_ROWS_PER_CALL as ROWS_PER_CALL
+from sbotlab.engine.rows import padded_rows
 
-ROWS_PER_CALL = 512  # the most trials per compiled call: a multiple of evaluate.PAD_MULTIPLE
 SPACING_RANGE = (25.0, 30.0)  # cm between ring neighbours: the two-robot start distances
 FAR = 1e6  # cm: where a robot's view of itself is put (beyond every sensor's range)
 
@@ -463,7 +464,7 @@ def run(genotype, starts: Starts, max_steps: int, world_overrides=None, noise_sc
     """Every trial of one genotype through one batched, jitted path (the module's Model).
 
     Each trial's result is independent of its batch (per-trial keys, batches
-    padded to a multiple of evaluate.PAD_MULTIPLE rows).  ``frames`` adds
+    padded to a multiple of rows.PAD_MULTIPLE rows).  ``frames`` adds
     every step's positions, headings and apertures; the results are the same.
     ``world_overrides`` are WorldParams fields, except max_steps (an argument)
     and max_collisions (there is no collision limit).
@@ -487,7 +488,7 @@ def run(genotype, starts: Starts, max_steps: int, world_overrides=None, noise_sc
     n_trials = len(starts.keys)
     for start in range(0, n_trials, ROWS_PER_CALL):
         stop = min(start + ROWS_PER_CALL, n_trials)
-        size = -(-(stop - start) // evaluate.PAD_MULTIPLE) * evaluate.PAD_MULTIPLE
+        size = padded_rows(stop - start)
         pad = lambda a: np.moveaxis(evaluate._pad(np.moveaxis(a[..., start:stop], -1, 0), size), 0, -1)
         res = _run_rows(net, pad(pos), pad(alpha), evaluate._pad(starts.keys[start:stop], size), w_tree,
                         max_steps if frames else 0)

@@ -531,7 +531,7 @@ def chunk_arguments(p):
     p.add_argument("--noise-scale", type=float, default=1.0)
     p.add_argument("--max-collisions", type=int, default=paper.MAX_COLLISIONS,
                    help="a trial ends at this many penalised collisions (section 5: 20)")
-    from sbotlab.settings import sections# here, not at the top: the workflow imports this module while parsing, without JAX
+    from sbotlab.settings import sections  # here, not at the top: the workflow imports this module while parsing, without JAX
 
     sections.add_options(p, sections.SelectionConfig)
     return run_chunk

@@ -32,6 +32,7 @@ comparable with the ``cpu_time`` of Snakemake's benchmark files.
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 import statistics
@@ -42,6 +43,7 @@ import time
 from pathlib import Path
 
 from sbotlab.data import paper
+from sbotlab.engine.rows import computed_rows
 from sbotlab.settings.arguments import UsageError, check_positive
 
 # The job samples: real commands at a tiny size, run one after the other in a fresh folder.
@@ -112,19 +114,10 @@ def default_pooled_runs(config: dict) -> int:
     return min(int(config["evolution"]["runs"]), paper.value(paper.EVOLUTION, "runs_reaching_F100"))
 
 
-def chunk_runtime_minutes(config: dict, seconds_per_trial: float = 3e-4, safety: float = 2.0,
-                          pooled_runs: int | None = None) -> int:
-    """Upper bound on one select-chunk job's runtime (minutes) for a workflow config: Snakemake's ``runtime``.
-
-    Assumes ``pooled_runs`` pooled (default: every run) and
-    ``seconds_per_trial`` on one core (a trial that lasts all 250 steps),
-    times ``safety``, plus 5 minutes.
-    """
-    sel = config["selection"]
-    pooled = int(config["evolution"]["runs"]) if pooled_runs is None else int(pooled_runs)
-    members = -(-pool_size(config, pooled) // int(sel["chunks"]))
-    trials = _pairs(int(sel["theta_n"])) * int(sel["trials_per_duplet"])
-    return max(10, int(members * trials * seconds_per_trial / 60 * safety) + 5)
+def chunk_runtime_minutes(config: dict, pooled_runs: int | None = None) -> int:
+    """Snakemake's ``runtime`` of one select-chunk job (minutes), as if every member were evaluated on
+    every trial (no racing) and ``pooled_runs`` pooled (default: every run)."""
+    return job_runtime_minutes("select_chunk", config, pooled_runs)
 
 
 def paper_selection_core_hours(seconds_per_trial: float) -> float:
@@ -134,7 +127,7 @@ def paper_selection_core_hours(seconds_per_trial: float) -> float:
 
 def job_trials(rule: str, config: dict, pooled_runs: int, racing_fraction: float) -> float:
     """Trials one job of ``rule`` simulates (multiply by the mean trial length for trial-steps)."""
-    ev, sel, pe, ns, ph = (config[k] for k in ("evolution", "selection", "posteval", "noise", "phases"))
+    ev, sel, pe, ns, ph = (config.get(k, {}) for k in ("evolution", "selection", "posteval", "noise", "phases"))
     rule = base_rule(rule)
     if rule == "evolve":
         return int(ev["generations"]) * int(ev["population"]) * _pairs(int(ev["theta_n"])) * int(ev["trials_per_duplet"])
@@ -172,11 +165,9 @@ def job_trials(rule: str, config: dict, pooled_runs: int, racing_fraction: float
         return len(ns["levels"]) * 3 * int(ns["trials"])  # three trial conditions per level
     if rule == "noise_breakdown":
         return len(ns["levels"]) * 4 * int(ns["trials"])  # four noise sources switched per level
-    if rule == "phases":
-        return int(ph["trials"])
+    if rule == "traces":  # every step of every trial recorded
+        return RECORDED_TRIAL_COST * int(ph["trials"])
     if rule == "robot_tests":  # each condition and each sweep strength on Theta_8 x trials_per_duplet, padded
-        from sbotlab.engine.protocol import computed_rows  # imported here: protocol imports jax
-
         rt = config["robot_tests"]
         rows = computed_rows(_pairs(paper.ROBOT_TEST_THETA_N) * int(rt["trials_per_duplet"]))
         return (len(rt["conditions"]) + len(rt["sweep"]["strengths"])) * rows
@@ -184,6 +175,28 @@ def job_trials(rule: str, config: dict, pooled_runs: int, racing_fraction: float
         sc = config["scalability"]
         return int(sc["trials"]) * sum((int(n) / 2) ** 2 for n in sc["n_robots"])
     return 0.0  # recording a handful of trials: start-up and compilation dominate
+
+
+# Snakemake's ``runtime`` of a job (minutes), the limit a cluster holds it to: its trials (job_trials, no
+# racing) at RUNTIME_SECONDS_PER_TRIAL each on one core, times RUNTIME_SAFETY, rounded up, plus RUNTIME_START_MINUTES
+# for start-up and compilation, and never under RUNTIME_FLOOR_MINUTES.  3e-4 s is a trial of all 250 steps
+# at 1.2 us a step, several times the engine's cost measured under load; a trial that runs to the
+# robot-test protocol's time cap costs that many steps' share of it.
+RUNTIME_SECONDS_PER_TRIAL = 3e-4
+RUNTIME_SAFETY = 2.0
+RUNTIME_START_MINUTES = 5
+RUNTIME_FLOOR_MINUTES = 10
+
+
+def job_runtime_minutes(rule: str, config: dict, pooled_runs: int | None = None) -> int:
+    """Snakemake's ``runtime`` (minutes) of one job of ``rule`` (a variant's rule as the rule it reuses) under
+    ``config``, with ``pooled_runs`` runs in the selection pool (default: every run)."""
+    pooled = int(config["evolution"]["runs"]) if pooled_runs is None else int(pooled_runs)
+    trials = job_trials(rule, config, pooled, 1.0)
+    if base_rule(rule) in TIME_CAP_RULES:
+        trials *= int(config["robot_tests"]["time_cap"]) / paper.MAX_STEPS
+    minutes = round(trials * RUNTIME_SECONDS_PER_TRIAL * RUNTIME_SAFETY / 60, 6)  # 399.99999... is 400
+    return max(RUNTIME_FLOOR_MINUTES, math.ceil(minutes) + RUNTIME_START_MINUTES)
 
 
 def _dry_run(root, *args) -> str:
@@ -288,12 +301,12 @@ def racing_fraction_from_dataset(ds) -> float | None:
 
 # Engine rules whose trials' mean length a finished build measured (``--measured-from``), and where:
 # the evolution's own record, the chosen controller's post-evaluation (it and the selection pool's
-# members are late generations' best genotypes, on Theta_8), the noise sweep, the phase trials.
+# members are late generations' best genotypes, on Theta_8), the noise sweep, the recorded phase trials.
 MEASURED_LENGTH = {"evolve": "evolution", "evolve_runs": "evolution", "select_chunk": "controller", "race_sample": "controller",
                    "posteval": "controller", "pool_roles": "controller", "run_findings": "controller",
                    "role_map": "controller",  # the chosen and each run's last best controller
                    "noise_sweep": "noise",
-                   "noise_breakdown": "noise", "phases": "phases"}
+                   "noise_breakdown": "noise", "traces": "phases"}
 
 
 def evolution_length(evo, generations: int) -> float:

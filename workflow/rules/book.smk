@@ -9,7 +9,7 @@
 # `book` then builds the HTML with execution off and warnings as errors, from
 # book/ and the executed notebooks in book/_executed/<scale>/ (the defaults of
 # `python -m sbotlab.cli.book build`).
-from sbotlab.book import dag as book_dag# imports no JAX, so DAG parsing stays fast
+from sbotlab.book import dag as book_dag  # imports no JAX, so DAG parsing stays fast
 
 BOOK_SRC = "book"
 # The pages: every chapter, or those on the stages after selection when the build analyses the reference

@@ -22,6 +22,7 @@ from sbotlab.settings.config import checkpoint_tag
 from sbotlab.settings.config import resolve as resolve_config
 from sbotlab.settings.config import validate as validate_config
 from sbotlab.tools.datacheck import workflow_stop
+from sbotlab.tools.estimate import job_runtime_minutes
 from sbotlab.tools.locks import clear_stale_lock, record_owner
 from sbotlab.plots import figures as _figures
 from sbotlab.book import reference as _reference
@@ -119,15 +120,6 @@ def settings(**sections):
     return json.dumps(sections, sort_keys=True)
 
 
-def engine_runtime_minutes(rule):
-    """Snakemake's ``runtime`` for an engine job: its trials (sbotlab.tools.estimate.job_trials) at ~0.3 ms each on
-    one core, doubled, plus 5 min."""
-    from sbotlab.tools.estimate import job_trials
-
-    trials = job_trials(rule, config, config["evolution"]["runs"], 1.0)
-    return max(10, int(trials * 3e-4 / 60 * 2) + 5)
-
-
 def run_settings(evo):
     """The evolution settings one run depends on: not how many runs there are, nor how they are scheduled."""
     return settings(evolution={k: v for k, v in evo.items() if k not in BATCH_EVOLUTION_KEYS})
@@ -140,13 +132,12 @@ EVOLVE_RUNS_SHELL = (
 )
 
 
-def evolve_runs_resources(evo):
-    """Runtime (minutes) and memory of the one job that evolves all runs of ``evo``.
+def evolve_runs_resources(cfg):
+    """Runtime (minutes) and memory of the one job that evolves all runs of the config ``cfg``.
 
     Memory as one run's job: 20 runs of 100 genotypes in one batch peaked at 541 MB (docs/measurements/2026-12-performance-history.md).
     """
-    runs = int(evo["runs"])
-    return {"runtime": max(10, int(runs * evo["generations"] * 0.6 / 60 * 2)), "mem_mb": 2000}
+    return {"runtime": job_runtime_minutes("evolve_runs", cfg), "mem_mb": 2000}
 
 
 def validate_variant(cfg):

@@ -27,7 +27,7 @@ rule evolve:
     conda:
         conda_env
     resources:
-        runtime=lambda wc: max(10, int(EVO["generations"] * 0.6 / 60 * 2)),
+        runtime=job_runtime_minutes("evolve", config),
         mem_mb=2000,
     shell:
         "{params.sbotlab} evolve --seed {wildcards.seed} --out {output} --checkpoint {params.checkpoint} "
@@ -54,7 +54,7 @@ if EVO["batch_runs"]:
         conda:
             conda_env
         resources:
-            **evolve_runs_resources(EVO),
+            **evolve_runs_resources(config),
         shell:
             EVOLVE_RUNS_SHELL
 

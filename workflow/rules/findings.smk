@@ -28,7 +28,7 @@ if CHOSEN == "evolved":
         conda:
             conda_env
         resources:
-            runtime=engine_runtime_minutes("run_findings"),
+            runtime=job_runtime_minutes("run_findings", config),
             mem_mb=4000,
         shell:
             "{params.sbotlab} run-findings --evolution {input.evolution} --out {output} "
@@ -52,7 +52,7 @@ rule role_map:
     conda:
         conda_env
     resources:
-        runtime=engine_runtime_minutes("role_map"),
+        runtime=job_runtime_minutes("role_map", config),
         mem_mb=4000,
     shell:
         "{params.sbotlab} role-map --selection {input.selection} "

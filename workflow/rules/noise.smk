@@ -20,8 +20,7 @@ rule noise_sweep:
     conda:
         conda_env
     resources:
-        # 39,000 trials at the quick scale: well under a minute on one core; a wide margin
-        runtime=lambda wc: max(10, int(len(NOISE["levels"]) * 3 * NOISE["trials"] / 2000)),
+        runtime=job_runtime_minutes("noise_sweep", config),
         mem_mb=3000,
     shell:
         "{params.sbotlab} noise-sweep --selection {input.selection} --out {output} "
@@ -47,7 +46,7 @@ rule noise_breakdown:
     conda:
         conda_env
     resources:
-        runtime=lambda wc: max(10, int(len(NOISE["levels"]) * 4 * NOISE["trials"] / 2000)),
+        runtime=job_runtime_minutes("noise_breakdown", config),
         mem_mb=3000,
     shell:
         "{params.sbotlab} noise-breakdown --selection {input.selection} --out {output} "

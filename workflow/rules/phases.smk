@@ -2,6 +2,8 @@
 # (sections 6.1-6.2), heading oscillation, activations by role and phase,
 # and symmetry breaking of the hidden states.
 PHASES_CFG = config["phases"]
+# Both jobs hold every step of every trace: about 1.5 MB a trial.
+TRACES_MEM_MB = max(2000, int(PHASES_CFG["trials"] * 1.5))
 
 
 rule traces:
@@ -20,8 +22,8 @@ rule traces:
     conda:
         conda_env
     resources:
-        runtime=lambda wc: max(10, int(PHASES_CFG["trials"] / 50)),
-        mem_mb=lambda wc: max(2000, int(PHASES_CFG["trials"] * 1.5)),
+        runtime=job_runtime_minutes("traces", config),
+        mem_mb=TRACES_MEM_MB,
     shell:
         "{params.sbotlab} traces --selection {input.selection} --out {output} "
         "--workflow-config {params.config_json} > {log} 2>&1"
@@ -42,8 +44,8 @@ rule phases:
     conda:
         conda_env
     resources:
-        runtime=lambda wc: max(10, int(PHASES_CFG["trials"] / 50)),
-        mem_mb=lambda wc: max(2000, int(PHASES_CFG["trials"] * 1.5)),
+        runtime=10,
+        mem_mb=TRACES_MEM_MB,
     shell:
         "{params.sbotlab} phases {input} --out {output} --workflow-config {params.config_json} > {log} 2>&1"
 

@@ -22,8 +22,7 @@ rule posteval:
     conda:
         conda_env
     resources:
-        # ~0.3 ms per trial on one core, x2; 36,000 trials at the paper scale
-        runtime=lambda wc: max(10, int(POSTEVAL["theta_n"] ** 2 * POSTEVAL["trials_per_duplet"] * 3e-4 / 60 * 2) + 5),
+        runtime=job_runtime_minutes("posteval", config),
         mem_mb=3000,
     shell:
         "{params.sbotlab} posteval --selection {input.selection} --out {output} "

@@ -21,9 +21,7 @@ rule robot_tests:
     conda:
         conda_env
     resources:
-        # trials x time cap steps; about 0.5 s per 512 trials x 3,000 steps on one core, with a wide margin
-        runtime=lambda wc: max(10, int((len(ROBOT_TESTS["conditions"]) + len(ROBOT_TESTS["sweep"]["strengths"]))
-                                       * 36 * ROBOT_TESTS["trials_per_duplet"] * ROBOT_TESTS["time_cap"] / 2e7)),
+        runtime=job_runtime_minutes("robot_tests", config),
         mem_mb=3000,
     shell:
         "{params.sbotlab} robot-tests --selection {input.selection} --out {output} "

@@ -22,9 +22,7 @@ rule scalability:
     conda:
         conda_env
     resources:
-        # trials x robots^2 x time cap steps, with a wide margin
-        runtime=lambda wc: max(10, int(SCALABILITY["trials"] * sum(n * n for n in SCALABILITY["n_robots"])
-                                       * config["robot_tests"]["time_cap"] / 2e7)),
+        runtime=job_runtime_minutes("scalability", config),
         mem_mb=3000,
     shell:
         "{params.sbotlab} scalability --selection {input.selection} --out {output} "

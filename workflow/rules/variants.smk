@@ -24,7 +24,7 @@ rule pool_roles:
     conda:
         conda_env
     resources:
-        runtime=lambda wc: max(10, int(config["pool_roles"]["top"] * POSTEVAL["theta_n"] ** 2 * POSTEVAL["trials_per_duplet"] * 3e-4 / 60 * 2) + 5),
+        runtime=job_runtime_minutes("pool_roles", config),
         mem_mb=3000,
     shell:
         "{params.sbotlab} pool-roles --selection {input.selection} --evolution {input.evolution} --out {output} "
@@ -62,7 +62,7 @@ use rule evolve as variant_evolve with:
             checkpoint=variant_checkpoint,
         ),
     resources:
-        runtime=lambda wc: max(10, int(variant_cfg(wc)["evolution"]["generations"] * 0.6 / 60 * 2)),
+        runtime=lambda wc: job_runtime_minutes("evolve", variant_cfg(wc)),
         mem_mb=2000,
     wildcard_constraints:
         variant="|".join(n for n in VARIANT_NAMES if n not in BATCHED_VARIANTS) or "(?!)",
@@ -92,7 +92,7 @@ for _name in BATCHED_VARIANTS:
         conda:
             conda_env
         resources:
-            **evolve_runs_resources(VARIANTS[_name]["evolution"]),
+            **evolve_runs_resources(VARIANTS[_name]),
         shell:
             EVOLVE_RUNS_SHELL
 
