@@ -163,3 +163,42 @@ def test_the_workflow_writes_one_file_set_per_id(e2e_root):
         log = e2e_root / "logs" / "test" / "figures" / f"{figure_id}.log"
         bench = e2e_root / "benchmarks" / "test" / "figures" / f"{figure_id}.tsv"
         assert log.exists() and bench.exists(), figure_id
+
+
+def test_the_style_is_seaborn_s_colourblind_whitegrid_theme():
+    """The palette and theme written out in sbotlab.plots.common are what seaborn itself sets (all but the
+    default colour map, which every figure names): update them with seaborn, or this fails."""
+    import matplotlib as mpl
+    import seaborn as sns
+
+    from sbotlab.plots import common
+
+    assert [tuple(c) for c in sns.color_palette("colorblind")] == common.PALETTE
+    with mpl.rc_context():
+        mpl.rcdefaults()
+        sns.set_theme(context="notebook", style="whitegrid", palette=common.PALETTE)
+        want = dict(mpl.rcParams)
+    with mpl.rc_context():
+        mpl.rcdefaults()
+        mpl.rcParams.update(common.THEME)
+        got = dict(mpl.rcParams)
+    assert want.pop("image.cmap") == "rocket" and got.pop("image.cmap") == mpl.rcParamsDefault["image.cmap"]
+    assert got == want, {k: (got[k], want[k]) for k in want if got[k] != want[k]}
+
+
+def test_no_plot_uses_the_default_colour_map():
+    """The theme keeps matplotlib's default colour map where seaborn's is "rocket": so every image names one."""
+    for path in (REPO / "sbotlab" / "plots").glob("*.py"):
+        for call in re.findall(r"\.(?:imshow|pcolormesh|matshow|contourf?)\((.*?)\)\n", path.read_text(), re.S):
+            assert "cmap=" in call, f"{path.name}: an image without cmap= would show in another colour map"
+
+
+def test_a_figure_job_imports_neither_seaborn_nor_scipy_stats():
+    """The figure code's import cost: seaborn pulled in scipy.stats, about a second of each figure job."""
+    import subprocess
+    import sys
+
+    code = ("import sys, sbotlab.plots.figures, sbotlab.plots.common; "
+            "print(sorted(m for m in ('seaborn', 'scipy.stats') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=REPO)
+    assert out.stdout.strip() == "[]", out.stdout
