@@ -193,12 +193,14 @@ def test_no_plot_uses_the_default_colour_map():
             assert "cmap=" in call, f"{path.name}: an image without cmap= would show in another colour map"
 
 
-def test_a_figure_job_imports_neither_seaborn_nor_scipy_stats():
-    """The figure code's import cost: seaborn pulled in scipy.stats, about a second of each figure job."""
+def test_a_figure_job_imports_neither_jax_nor_seaborn_nor_scipy_stats():
+    """The figure code's import cost: seaborn pulled in scipy.stats, about a second of each figure job, and
+    JAX (for WorldParams, now in the JAX-free sbotlab.engine.params) about 1.5 s more."""
     import subprocess
     import sys
 
-    code = ("import sys, sbotlab.plots.figures, sbotlab.plots.common; "
-            "print(sorted(m for m in ('seaborn', 'scipy.stats') if m in sys.modules))")
+    plot_modules = sorted({spec.plot.partition(':')[0] for spec in figures.FIGURES.values()})
+    code = (f"import sys, sbotlab.plots.figures, sbotlab.plots.common, {', '.join(plot_modules)}; "
+            "print(sorted(m for m in ('jax', 'seaborn', 'scipy.stats') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=REPO)
     assert out.stdout.strip() == "[]", out.stdout

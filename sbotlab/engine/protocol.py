@@ -51,44 +51,9 @@ import jax
 import jax.numpy as jnp
 
 from sbotlab.engine import ctrnn, evaluate, loop, sensors, world
+from sbotlab.engine.params import ATTEMPT_KINDS, NO_COLLISION_LIMIT, OUTCOMES, ProtocolRule, check_rule  # noqa: F401
 from sbotlab.engine.rows import TRAJECTORY_ROWS_PER_CALL as ROWS_PER_CALL
 from sbotlab.engine.rows import padded_rows
-
-OUTCOMES = ("success", "failure", "unresolved")  # outcome codes 0, 1, 2
-ATTEMPT_KINDS = ("none", "I1", "I2", "success")  # attempt_kind codes 0..3
-NO_COLLISION_LIMIT = 2**30  # a collision count no trial reaches
-
-
-class ProtocolRule(NamedTuple):
-    """The robot-test trial rule (module docstring); ``max_attempts`` attempts are classed per trial."""
-
-    time_cap: int = 3000  # steps: 10 min
-    collision_limit: int = 0  # 0: no limit
-    lost_steps: int = 300  # consecutive steps out of camera range that fail the trial (60 s); 0: never
-    attempt_gap: float = 2.0  # cm between the turrets that engages the robots
-    release_gap: float = 5.0  # cm between the turrets that ends an engagement
-    max_attempts: int = 8
-    # 0: a penalised collision only reverts the step (section 3, as in evolution).  > 0: the robots are
-    # then also moved apart along their centre line to this gap, cm ("re-positioned at a given
-    # distance to each other", section 6.1's account of the simulator).
-    reposition_gap: float = 0.0
-
-
-def check_rule(rule: ProtocolRule) -> ProtocolRule:
-    """``rule`` itself, or a ValueError naming the bad field."""
-    for name in ("time_cap", "max_attempts"):
-        v = getattr(rule, name)
-        if int(v) != v or v < 1:
-            raise ValueError(f"ProtocolRule.{name} must be a positive integer, got {v!r}")
-    for name in ("collision_limit", "lost_steps"):
-        v = getattr(rule, name)
-        if int(v) != v or v < 0:
-            raise ValueError(f"ProtocolRule.{name} must be an integer >= 0 (0: no limit), got {v!r}")
-    if not (np.isfinite(rule.attempt_gap) and np.isfinite(rule.release_gap) and 0 <= rule.attempt_gap < rule.release_gap):
-        raise ValueError(f"ProtocolRule needs 0 <= attempt_gap < release_gap, got {rule.attempt_gap!r}, {rule.release_gap!r}")
-    if not (np.isfinite(rule.reposition_gap) and rule.reposition_gap >= 0):
-        raise ValueError(f"ProtocolRule.reposition_gap must be a number of cm >= 0, got {rule.reposition_gap!r}")
-    return rule
 
 
 def reposition(state: world.State, collided, radius, gap) -> world.State:

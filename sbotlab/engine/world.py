@@ -24,46 +24,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from sbotlab.data import paper
 from sbotlab.engine import ctrnn, sensors
 from sbotlab.engine._xla import materialise
-
-DEG = np.pi / 180.0
-
-
-class WorldParams(NamedTuple):
-    """Physical constants and noise levels.  Paper values where the paper gives one."""
-
-    radius: float = 5.8  # turret radius, cm (diameter 11.6 cm)
-    wheel_base: float = 8.8  # distance between the treels, cm (not in the paper)
-    max_speed: float = 3.2  # cm/s
-    dt: float = 0.2  # s
-    camera_range: float = 50.0  # cm
-    gs_range: float = 2.0  # cm between the two turrets' surfaces
-    gs_half_angle: float = 15.0 * DEG
-    socket_gap: float = 1.0  # cm; larger than one step's travel (0.64 cm)
-    impact_max: float = 10.0 * DEG  # accepted impact angle, section 3
-    gripper_half_width: float = 15.0 * DEG
-    claw_length: float = 2.0  # cm the claws reach out when fully closed
-    claw_base_angle: float = 15.0 * DEG
-    gripper_rate: float = 0.2  # aperture change per step: 1 s from open to closed
-    dist_noise: float = 1.25  # cm, uniform +-
-    angle_noise: float = 1.5 * DEG  # uniform +-
-    motor_noise: float = 0.1  # uniform +- on Z(o1), Z(o2)
-    init_noise: float = 5.0 * DEG  # uniform +- on each initial orientation
-    noise_scale: float = 1.0  # multiplies all four noise terms
-    max_steps: int = paper.MAX_STEPS
-    max_collisions: int = paper.MAX_COLLISIONS
-    # Modelling switches the paper leaves open (book/reconstruction.md); the
-    # defaults are the reconstruction's baseline.
-    motor_noise_relative: bool = False  # False: Z + U[+-m]; True: Z * (1 + U[+-m])
-    motor_levels: int = 0  # 0: continuous Z(o1), Z(o2); n > 0: rounded to n equal steps of [0, 1]
-    camera_levels: int = 0  # 0: continuous camera readings; n > 0: rounded to n equal steps of [0, 1]
-    # Perception profiles of the robot-test protocol (sbotlab/engine/protocol.py); the
-    # defaults are the nominal sensors and leave every result bit unchanged.
-    camera_distance_gain: float = 1.0  # the blob distance d - R is read as gain (d - R) + bias
-    camera_distance_bias: float = 0.0  # cm
-    gs_miss_rate: float = 0.0  # chance per step and robot that GS misses a turret between the claws
+from sbotlab.engine.params import DEG, WorldParams  # noqa: F401  (world.DEG, world.WorldParams)
 
 
 class State(NamedTuple):

@@ -55,9 +55,9 @@ def plot_geometry(world=None, alpha_deg: float = 45.0, beta_deg: float = 90.0, d
     """Two panels: (a) one s-bot with its turret, claws, GS beam and the eight camera sectors;
     (b) a starting configuration (alpha, beta) as in the paper's Fig. 2b.
 
-    Everything is drawn from ``world`` (a :class:`sbotlab.engine.world.WorldParams`, default values when None).
+    Everything is drawn from ``world`` (a :class:`sbotlab.engine.params.WorldParams`, default values when None).
     """
-    from sbotlab.engine.world import WorldParams
+    from sbotlab.engine.params import WorldParams
 
     from sbotlab.plots.common import scale_caption
 

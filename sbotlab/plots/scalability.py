@@ -117,7 +117,7 @@ def animate_example(ds, kind: str, title: str, fps: int = 8) -> Animation:
     """An example trial of N robots, one frame every ``gif_stride`` steps, the last held a second."""
     import matplotlib.pyplot as plt
 
-    from sbotlab.engine.world import WorldParams
+    from sbotlab.engine.params import WorldParams
     from sbotlab.plots.trial import draw_robot
 
     found = _example(ds, kind)

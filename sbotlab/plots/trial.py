@@ -23,7 +23,7 @@ import numpy as np
 import matplotlib.pyplot as plt
 from matplotlib.patches import Circle, Polygon
 
-from sbotlab.engine.world import WorldParams
+from sbotlab.engine.params import WorldParams
 from sbotlab.plots.common import PAGE_WIDTH_IN, PALETTE, SMALL_PT, Animation, arena_axes, scale_caption
 
 _W = WorldParams()

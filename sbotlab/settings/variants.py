@@ -9,7 +9,7 @@ The workflow config's ``variants:`` section maps a name to overrides::
       sigma_one:
         evolution: {mutation_sigma: 1.0}
 
-``world`` holds :class:`sbotlab.engine.world.WorldParams` fields (the engine's
+``world`` holds :class:`sbotlab.engine.params.WorldParams` fields (the engine's
 modelling switches among them); the other sections override the scale's
 settings of the same name.  Each variant's resolved config is the main
 config with its overrides merged in, validated against the workflow schema

@@ -46,6 +46,7 @@ Layer: stage.  It imports ``sbotlab.analysis`` and the layers below, never anoth
 from __future__ import annotations
 
 import json
+from typing import TYPE_CHECKING
 
 import numpy as np
 import xarray as xr
@@ -54,14 +55,18 @@ from sbotlab.analysis.behaviour import PhaseRule, oscillating, turning_rate
 from sbotlab.analysis.trials import load_chosen_genotype
 from sbotlab.data import contracts, paper
 from sbotlab.data.io import write_dataset
-from sbotlab.engine import evaluate, orientations, protocol
+from sbotlab.engine import orientations
+from sbotlab.engine.params import ATTEMPT_KINDS, OUTCOMES, ProtocolRule, check_rule
 from sbotlab.settings.arguments import UsageError, writable_output
 
+if TYPE_CHECKING:  # the simulator loads JAX: imported where trials run, so reading a dataset does not
+    from sbotlab.engine import evaluate, protocol
+
 PROFILE_FIELDS = ("camera_distance_gain", "camera_distance_bias", "camera_range", "angle_noise_extra", "gs_miss_rate")
-OUTCOME_FLAGS = {"flag_values": np.arange(len(protocol.OUTCOMES), dtype=np.int8),
-                 "flag_meanings": " ".join(protocol.OUTCOMES)}
-KIND_FLAGS = {"flag_values": np.arange(len(protocol.ATTEMPT_KINDS), dtype=np.int8),
-              "flag_meanings": " ".join(protocol.ATTEMPT_KINDS)}
+OUTCOME_FLAGS = {"flag_values": np.arange(len(OUTCOMES), dtype=np.int8),
+                 "flag_meanings": " ".join(OUTCOMES)}
+KIND_FLAGS = {"flag_values": np.arange(len(ATTEMPT_KINDS), dtype=np.int8),
+              "flag_meanings": " ".join(ATTEMPT_KINDS)}
 EXAMPLES = ("I1", "I2")  # recoveries animated in the chapter: a first attempt of this kind, then a grip
 SWEEP_DISTANCE = 30.0  # cm: the sweep's tests start as B30 and R30 do
 
@@ -71,7 +76,7 @@ SWEEP_DISTANCE = 30.0  # cm: the sweep's tests start as B30 and R30 do
 
 def profile_world(profile: dict, strength: float = 1.0) -> dict:
     """WorldParams overrides of a perception profile at ``strength`` (0: nominal, 1: the profile)."""
-    from sbotlab.engine.world import DEG, WorldParams
+    from sbotlab.engine.params import DEG, WorldParams
 
     unknown = sorted(set(profile) - set(PROFILE_FIELDS))
     if unknown:
@@ -102,9 +107,9 @@ def ordered_conditions(conditions: dict) -> list[str]:
     return sorted(conditions, key=rank)
 
 
-def rule_from_config(cfg: dict) -> protocol.ProtocolRule:
+def rule_from_config(cfg: dict) -> ProtocolRule:
     """The ProtocolRule of the ``robot_tests`` config section."""
-    return protocol.check_rule(protocol.ProtocolRule(
+    return check_rule(ProtocolRule(
         time_cap=int(cfg["time_cap"]), lost_steps=int(cfg["lost_steps"]), max_attempts=int(cfg["max_attempts"])))
 
 
@@ -117,6 +122,8 @@ def start_trials(seed: int, distance: float, trials_per_duplet: int) -> evaluate
     between them are paired, and adding, removing or reordering a condition
     changes no other condition's trials.
     """
+    from sbotlab.engine import evaluate
+
     d = float(distance)
     return evaluate.make_trials(seed, orientations.duplets(paper.ROBOT_TEST_THETA_N), int(trials_per_duplet),
                                 stream=(round(d * 1000),), distance_range=(d, d))
@@ -147,7 +154,7 @@ def _grid(a, n_duplets: int):
 
 def trial_measures(res: protocol.Result, dt: float, n_duplets: int) -> dict:
     """The per-trial variables of one condition, shaped (duplet, trial[, attempt])."""
-    success = res.outcome == protocol.OUTCOMES.index("success")
+    success = res.outcome == OUTCOMES.index("success")
     success_attempt = np.where(success, res.attempts, 0)
     return {
         "outcome": _grid(res.outcome, n_duplets),
@@ -199,7 +206,8 @@ def _check_config(cfg: dict) -> None:
 
 def robot_tests(genotype, cfg: dict, seed: int) -> xr.Dataset:
     """The robot-test dataset of one controller (module docstring) under the ``robot_tests`` config ``cfg``."""
-    from sbotlab.engine.world import WorldParams
+    from sbotlab.engine import protocol
+    from sbotlab.engine.params import WorldParams
 
     _check_config(cfg)
     rule = rule_from_config(cfg)
@@ -270,7 +278,7 @@ def pick_example(ds: xr.Dataset, kind: str):
     Among such trials, the one connecting at the fewest attempts, then the earliest, then the first in the dataset.
     """
     first = ds.attempt_kind.isel(attempt=0).values
-    ok = (first == protocol.ATTEMPT_KINDS.index(kind)) & (ds.outcome.values == protocol.OUTCOMES.index("success"))
+    ok = (first == ATTEMPT_KINDS.index(kind)) & (ds.outcome.values == OUTCOMES.index("success"))
     idx = np.argwhere(ok)
     if len(idx) == 0:
         return None
@@ -282,6 +290,8 @@ def pick_example(ds: xr.Dataset, kind: str):
 
 def example_traces(genotype, ds: xr.Dataset, results: dict) -> xr.Dataset:
     """Full recordings of one I1 and one I2 recovery (``EXAMPLES``), as ``example_*`` variables."""
+    from sbotlab.engine import protocol
+
     picks = [(kind, pick_example(ds, kind)) for kind in EXAMPLES]
     found = [(kind, p) for kind, p in picks if p is not None]
     n_steps = max([int(ds.end_step.values[p]) for _, p in found], default=0) + 1
@@ -354,10 +364,10 @@ def table(ds: xr.Dataset) -> list[dict]:
             sel = att == k
             row[label] = int(sel.sum())
             for kind in ("I1", "I2"):
-                row[f"{label} {kind}"] = int((kinds[sel] == protocol.ATTEMPT_KINDS.index(kind)).sum())
+                row[f"{label} {kind}"] = int((kinds[sel] == ATTEMPT_KINDS.index(kind)).sum())
         row["later"] = int((att > 3).sum())
-        row["failures"] = int((outcome == protocol.OUTCOMES.index("failure")).sum())
-        row["unresolved"] = int((outcome == protocol.OUTCOMES.index("unresolved")).sum())
+        row["failures"] = int((outcome == OUTCOMES.index("failure")).sum())
+        row["unresolved"] = int((outcome == OUTCOMES.index("unresolved")).sum())
         rows.append(row)
     return rows
 
@@ -368,13 +378,13 @@ def recovery(ds: xr.Dataset) -> list[dict]:
     rows = []
     for c in range(ds.sizes["condition"]):
         first = ds.attempt_kind.values[c, ..., 0].ravel()
-        failed_first = np.isin(first, [protocol.ATTEMPT_KINDS.index(k) for k in ("I1", "I2")])
-        connected = failed_first & (ds.outcome.values[c].ravel() == protocol.OUTCOMES.index("success"))
+        failed_first = np.isin(first, [ATTEMPT_KINDS.index(k) for k in ("I1", "I2")])
+        connected = failed_first & (ds.outcome.values[c].ravel() == OUTCOMES.index("success"))
         ra_second = ds.ra_before.values[c, ..., 1].ravel() == 1 if ds.sizes["attempt"] > 1 else np.zeros_like(first, bool)
         rows.append({"condition": str(ds.condition.values[c]), "failed_first": int(failed_first.sum()),
                      "connected": int(connected.sum()), "new_ra": int((connected & ra_second).sum()),
-                     "first_I1": int((first == protocol.ATTEMPT_KINDS.index("I1")).sum()),
-                     "first_I2": int((first == protocol.ATTEMPT_KINDS.index("I2")).sum())})
+                     "first_I1": int((first == ATTEMPT_KINDS.index("I1")).sum()),
+                     "first_I2": int((first == ATTEMPT_KINDS.index("I2")).sum())})
     return rows
 
 
@@ -383,7 +393,7 @@ def attempt_ra(ds: xr.Dataset) -> dict:
     kinds, ra = ds.attempt_kind.values, ds.ra_before.values
     out = {}
     for kind in ("I1", "I2", "success"):
-        sel = kinds == protocol.ATTEMPT_KINDS.index(kind)
+        sel = kinds == ATTEMPT_KINDS.index(kind)
         out[kind] = (int(sel.sum()), int((ra[sel] == 1).sum()))
     return out
 
@@ -397,11 +407,11 @@ def sweep_summary(ds: xr.Dataset) -> dict:
         "strength": ds.strength.values.astype(float),
         "trials": np.full(len(o), o.shape[1]),
         "first": (a == 1).sum(axis=1),
-        "success": (o == protocol.OUTCOMES.index("success")).sum(axis=1),
-        "failure": (o == protocol.OUTCOMES.index("failure")).sum(axis=1),
-        "unresolved": (o == protocol.OUTCOMES.index("unresolved")).sum(axis=1),
-        "I1": (k == protocol.ATTEMPT_KINDS.index("I1")).sum(axis=(1, 2)),
-        "I2": (k == protocol.ATTEMPT_KINDS.index("I2")).sum(axis=(1, 2)),
+        "success": (o == OUTCOMES.index("success")).sum(axis=1),
+        "failure": (o == OUTCOMES.index("failure")).sum(axis=1),
+        "unresolved": (o == OUTCOMES.index("unresolved")).sum(axis=1),
+        "I1": (k == ATTEMPT_KINDS.index("I1")).sum(axis=(1, 2)),
+        "I2": (k == ATTEMPT_KINDS.index("I2")).sum(axis=(1, 2)),
     }
 
 

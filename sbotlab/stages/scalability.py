@@ -184,7 +184,7 @@ def _pad(a, n_max: int, axes, fill):
 def scalability(genotype, cfg: dict, time_cap: int, seed: int) -> xr.Dataset:
     """The scalability dataset of one controller (module docstring) under the ``scalability`` config ``cfg``."""
     from sbotlab.engine import swarm
-    from sbotlab.engine.world import WorldParams
+    from sbotlab.engine.params import WorldParams
 
     _check_config(cfg, time_cap)
     dt = float(WorldParams().dt)
