@@ -52,6 +52,8 @@ from sbotlab.analysis.statistics import bootstrap_mean_ci, median_ci, wilson
 from sbotlab.analysis.trials import load_chosen_genotype
 from sbotlab.data import contracts, paper
 from sbotlab.data.io import write_dataset
+from sbotlab.engine import grip_graph
+from sbotlab.engine.grip_graph import structures
 from sbotlab.settings.arguments import UsageError, writable_output
 
 EXAMPLES = ("structure", "failure")  # the animated trials: one that formed one structure, one that did not
@@ -67,43 +69,9 @@ SHAPE_RULE = ("structures are the connected components of the grip graph; single
 # ---------------------------------------------------------------- the grip graph
 
 
-def _check_grips(grips) -> np.ndarray:
-    g = np.asarray(grips, bool)
-    if g.ndim < 2 or g.shape[-1] != g.shape[-2]:
-        raise ValueError(f"a grip graph is a square (..., N, N) array of 'robot i grips robot j', got shape {g.shape}")
-    if np.any(np.diagonal(g, axis1=-2, axis2=-1)):
-        raise ValueError("a robot cannot grip itself: the grip graph's diagonal must be False")
-    if np.any(g.sum(axis=-1) > 1):
-        raise ValueError("a robot has one gripper: each row of the grip graph holds at most one True")
-    return g
-
-
-def structures(grips) -> np.ndarray:
-    """Structure label of each robot of one trial's grip graph (N, N): the lowest robot index in its structure.
-
-    Structures are the connected components of the grips taken undirected, so
-    a robot that neither grips nor is gripped is a structure of its own.
-    """
-    g = _check_grips(grips)
-    if g.ndim != 2:
-        raise ValueError(f"structures() takes one trial's (N, N) grip graph, got shape {g.shape}")
-    n = len(g)
-    label = np.arange(n)
-    linked = g | g.T
-    changed = True
-    while changed:  # propagate the smallest label along grips (N is small)
-        changed = False
-        for i, j in zip(*np.nonzero(linked)):
-            low = min(label[i], label[j])
-            if label[i] != low or label[j] != low:
-                label[i] = label[j] = low
-                changed = True
-    return label
-
-
 def component_shape(grips) -> str:
     """The name of one structure from its own grip graph (k, k), k >= 1 (module docstring)."""
-    g = _check_grips(grips)
+    g = grip_graph.check(grips)
     k = len(g)
     if k > 1 and len(set(structures(g).tolist())) != 1:
         raise ValueError("component_shape() takes the grip graph of one connected structure")
@@ -128,7 +96,7 @@ def _plural(name: str) -> str:
 
 def trial_shape(grips) -> str:
     """One trial's shape: its structures' names, largest first, repeated names counted ("2 pairs", "pair + 2 singles")."""
-    g = _check_grips(grips)
+    g = grip_graph.check(grips)
     label = structures(g)
     names = []
     for root in sorted(set(label.tolist())):
@@ -142,7 +110,7 @@ def trial_shape(grips) -> str:
 
 def graph_measures(grips) -> dict:
     """Per-trial measures of grip graphs (T, N, N): grips, largest structure, one structure, structures, robots alone."""
-    g = _check_grips(grips)
+    g = grip_graph.check(grips)
     if g.ndim != 3:
         raise ValueError(f"graph_measures() takes (trials, N, N) grip graphs, got shape {g.shape}")
     n = g.shape[-1]
