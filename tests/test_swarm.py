@@ -297,6 +297,31 @@ def test_two_robots_are_today_s_world_bit_for_bit(genotypes, overrides):
     assert grips_seen > 0, "the comparison must cover grips"
 
 
+def test_two_robots_count_k_t_and_score_eqs_4_to_7_as_today(genotypes):
+    """At N = 2 the swarm's sum of K(t) and final centres are the two-robot world's, and the N-robot fitness
+    of its trials is evaluate's eq. 4-7 fitness of the same trials (those below the world's collision limit,
+    which the swarm does not have)."""
+    from sbotlab.engine import fitness
+
+    trials = evaluate.make_trials(12, orientations.duplets(8), 2)
+    starts = _today_starts(trials)
+    today = evaluate.evaluate(genotypes, trials)
+    compared = 0
+    for k, g in enumerate(genotypes):
+        mine = swarm.run(g, starts, 250)
+        ref = today.isel(genotype=k)
+        below = ref.n_collisions.values < 20
+        np.testing.assert_array_equal(mine.gs_steps[below], ref.gs_steps.values[below])
+        d_rr = np.hypot(*np.moveaxis(mine.final_pos[:, 1] - mine.final_pos[:, 0], -1, 0))
+        np.testing.assert_allclose(d_rr[below], ref.d_rr.values[below], rtol=1e-6)
+        grips = mine.grip_step >= 0
+        F = fitness.swarm_trial_fitness(mine.final_pos, mine.n_collisions, grips, mine.gs_steps, mine.steps)
+        np.testing.assert_allclose(F[below], ref.F.values[below], rtol=1e-5)
+        compared += below.sum()
+    assert today.gs_steps.values.any() and today.gripped.values.any(), "the comparison must cover K(t) and grips"
+    assert compared > 0
+
+
 def test_two_robot_start_is_today_s():
     """world.reset's positions and noisy headings, bit for bit (the orientation noise is today's stream)."""
     trials = evaluate.make_trials(4, [[0.3, 1.2]], 64)

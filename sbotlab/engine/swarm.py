@@ -97,6 +97,7 @@ class SwarmState(NamedTuple):
     y: jnp.ndarray  # (N, 10, *B) CTRNN hidden states
     t: jnp.ndarray  # (*B) steps run
     n_collisions: jnp.ndarray  # (*B) penalised collisions (pairs per step)
+    gs_steps: jnp.ndarray  # (*B) steps in which any robot's GS was on (sum K(t) of eq. 7)
     grips: jnp.ndarray  # (N, N, *B) bool: i grips j
     grip_step: jnp.ndarray  # (N, N, *B) int32: step count at which i gripped j, -1 never
     done: jnp.ndarray  # (*B) bool: one structure, or max_steps
@@ -208,6 +209,7 @@ def reset(params: world.Params, key, pos, alpha) -> SwarmState:
         y=jnp.zeros((n, ctrnn.N_HIDDEN) + batch, jnp.float32),
         t=zero,
         n_collisions=zero,
+        gs_steps=zero,
         grips=jnp.zeros((n, n) + batch, bool),
         grip_step=jnp.full((n, n) + batch, -1, jnp.int32),
         done=jnp.zeros(batch, bool),
@@ -322,6 +324,7 @@ def step(params: world.Params, state: SwarmState, key):
     new_state = SwarmState(
         pos, head, aperture, ready, y, t,
         n_collisions=state.n_collisions + jnp.sum(penalised, axis=0, dtype=jnp.int32),
+        gs_steps=state.gs_steps + jnp.any(gs, axis=0).astype(jnp.int32),  # as world.step counts K(t)
         grips=grips,
         grip_step=jnp.where(new_grips, t, state.grip_step),
         done=state.done | joined | (t >= w.max_steps),
@@ -350,6 +353,8 @@ class Result(NamedTuple):
     first_grip_step: np.ndarray  # (T,) int32, -1 none
     n_collisions: np.ndarray  # (T,) int32 penalised collisions: pairs per step (for N = 2 today's count)
     steps: np.ndarray  # (T,) int32 steps run (trial end: one structure, or max_steps)
+    gs_steps: np.ndarray  # (T,) int32 steps in which any robot's GS was on (sum K(t) of eq. 7)
+    final_pos: np.ndarray  # (T, N, 2) float32 cm, the robots' centres at the trial's end
     # Only with run(..., frames=True): step 0 is the start, step s the state after s steps;
     # after a trial's end its final state repeats.
     pos: np.ndarray | None = None  # (T, max_steps + 1, N, 2)
@@ -426,7 +431,7 @@ def _validate_starts(starts: Starts, radius: float) -> Starts:
 
 
 # The state the results read: a finished trial keeps these; its networks may run on unseen.
-_RESULT_STATE = ("pos", "head", "aperture", "t", "n_collisions", "grips", "grip_step", "done")
+_RESULT_STATE = ("pos", "head", "aperture", "t", "n_collisions", "gs_steps", "grips", "grip_step", "done")
 
 
 def advancing(params, run_keys):
@@ -457,7 +462,7 @@ def _run_rows(net, pos, alpha, keys, w, n_frames: int):
         final, frames = loop.recorded(recording, state, n_frames, frame(state))
     else:
         final, _ = loop.until_done(lambda s: advance(s)[0], state)
-    return final.grip_step, final.n_collisions, final.t, frames
+    return final.grip_step, final.n_collisions, final.t, final.gs_steps, final.pos, frames
 
 
 def run(genotype, starts: Starts, max_steps: int, world_overrides=None, noise_scale=1.0, frames=False) -> Result:
@@ -493,12 +498,13 @@ def run(genotype, starts: Starts, max_steps: int, world_overrides=None, noise_sc
         res = _run_rows(net, pad(pos), pad(alpha), evaluate._pad(starts.keys[start:stop], size), w_tree,
                         max_steps if frames else 0)
         parts.append(jax.tree.map(lambda a: np.moveaxis(np.asarray(a), -1, 0)[:stop - start], res))
-    grip_step, n_collisions, steps, frame_parts = (
-        jax.tree.map(lambda *xs: np.concatenate(xs), *[p[i] for p in parts]) for i in range(4))
+    grip_step, n_collisions, steps, gs_steps, final_pos, frame_parts = (
+        jax.tree.map(lambda *xs: np.concatenate(xs), *[p[i] for p in parts]) for i in range(6))
     gripped = np.where(grip_step >= 0, grip_step, np.iinfo(np.int32).max).min(axis=(1, 2))
     first = np.where(gripped == np.iinfo(np.int32).max, -1, gripped).astype(np.int32)
     result = Result(grip_step=grip_step.astype(np.int32), first_grip_step=first,
-                    n_collisions=n_collisions.astype(np.int32), steps=steps.astype(np.int32))
+                    n_collisions=n_collisions.astype(np.int32), steps=steps.astype(np.int32),
+                    gs_steps=gs_steps.astype(np.int32), final_pos=final_pos)
     if not frames:
         return result
     f_pos, f_head, f_aperture = frame_parts  # (T, S + 1, N, ...)
