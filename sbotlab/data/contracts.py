@@ -273,7 +273,7 @@ _MEMBER_VARS = {
     "dropped_round": var("member", "int64"),
 }
 
-# the trial set every chunk of one selection shares (analyses.selection.SETTINGS), and its size
+# the trial set every chunk of one selection shares (stages.selection.SETTINGS), and its size
 _SELECTION_SETTINGS = {
     "first_generation": "int", "stride": "int", "theta_n": "int", "trials_per_duplet": "int", "seed": "int",
     "noise_scale": "float", "max_collisions": "int", "chunks": "int", "method": "str", "race_first": "int",
@@ -536,7 +536,7 @@ PHASES = Contract(
                "example_phase": var("step", "int8"),
                "example_turning_rate": var("step robot", "float64", "degree/s")},
     attrs={"example_trial": "int", "example_gripper": "int",
-           # analyses.behaviour.PhaseRule and analyses.phases.RoleRule, prefixed rule_ and role_
+           # analysis.behaviour.PhaseRule and stages.phases.RoleRule, prefixed rule_ and role_
            "rule_amplitude": "float", "rule_window": "int", "rule_min_sign_changes": "int",
            "rule_near_distance": "float", "rule_straight_bearing": "float", "rule_gap": "int",
            "rule_min_ra_steps": "int", "rule_min_spectrum_steps": "int",

@@ -240,7 +240,7 @@ def run_dataset(cfg: RunConfig, history: History, population, fitness) -> xr.Dat
         },
         coords={
             "generation": ("generation", np.arange(len(history)), {"long_name": "generation (0-based)"}),
-            "gene": ("gene", np.arange(GENOTYPE_LENGTH), {"long_name": "gene index (layout: sbotlab.ctrnn.LAYOUT)"}),
+            "gene": ("gene", np.arange(GENOTYPE_LENGTH), {"long_name": "gene index (layout: sbotlab.data.genotype.LAYOUT)"}),
             "individual": ("individual", np.arange(len(population)), {"long_name": "individual of the last generation"}),
         },
         attrs={

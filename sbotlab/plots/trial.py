@@ -177,7 +177,7 @@ def snapshots_figure(snap, example="success", config=None):
                  f"{_outcome(tr)}", fontsize=11)
     if detected:
         note = ("snapshot steps: 0, the middle step of each phase detected from behaviour (starting, RA, gripping; "
-                "rule in sbotlab.analyses.phases), and the grip; x: penalised collision")
+                "rule in sbotlab.analysis.behaviour), and the grip; x: penalised collision")
     else:
         note = ("snapshot steps: 0, T/3, T/2, T - 2 s, T (fixed fractions of the trial of T steps: "
                 "no detected RA phase); x: penalised collision")
