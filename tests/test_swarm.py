@@ -322,6 +322,81 @@ def test_two_robots_count_k_t_and_score_eqs_4_to_7_as_today(genotypes):
     assert compared > 0
 
 
+def test_a_population_at_n_2_with_the_paper_s_limits_is_evaluate_trial_for_trial(genotypes):
+    """run_population with 250 steps and the 20-collision limit is the two-robot evaluation of section 5: every
+    trial's steps, collisions, sum of K(t) and grip are evaluate's, and its N-robot fitness is eq. 4-7's."""
+    from sbotlab.engine import fitness
+
+    trials = evaluate.make_trials(13, orientations.duplets(4), 4)  # evolution's 40 trials
+    today = evaluate.evaluate(genotypes, trials)
+    mine = swarm.run_population(genotypes, _today_starts(trials), 250, 20)
+    assert mine.steps.shape == (len(genotypes), len(trials))
+    np.testing.assert_array_equal(mine.steps, today.end_step.values)
+    np.testing.assert_array_equal(mine.n_collisions, today.n_collisions.values)
+    np.testing.assert_array_equal(mine.gs_steps, today.gs_steps.values)
+    np.testing.assert_array_equal(mine.first_grip_step >= 0, today.gripped.values)
+    F = fitness.swarm_trial_fitness(mine.final_pos, mine.n_collisions, mine.grip_step >= 0, mine.gs_steps, mine.steps)
+    np.testing.assert_allclose(F, today.F.values, rtol=1e-5)
+    assert (today.n_collisions.values == 20).any() and today.gripped.values.any(), "cover the limit and grips"
+
+
+def test_a_population_row_is_the_genotype_run_alone(genotypes):
+    """Each (genotype, trial) row of run_population is bitwise run() of that genotype with the same limit, at N = 3."""
+    starts = swarm.ring_starts(21, 3, 24, orientations=4)
+    pop = swarm.run_population(genotypes, starts, 300, 40)
+    for k, g in enumerate(genotypes):
+        alone = swarm.run_population(g[None], starts, 300, 40)
+        for field in ("grip_step", "n_collisions", "steps", "gs_steps", "final_pos"):
+            np.testing.assert_array_equal(getattr(pop, field)[k], getattr(alone, field)[0], err_msg=field)
+    assert (pop.n_collisions == 40).any() or (pop.steps < 300).any(), "some trial must end before max_steps"
+    # Without a limit (run) the same trials run on past 40 collisions.
+    free = swarm.run(genotypes[1], starts, 300)
+    assert (free.n_collisions >= pop.n_collisions[1]).all()
+
+
+@pytest.mark.parametrize("n, combos, repeats", [(2, 10, 4), (3, 20, 2), (4, 35, 2)])
+def test_the_evolution_trial_set_holds_every_combination_of_theta_4(n, combos, repeats):
+    assert swarm.evolution_trials(n) == (combos, repeats)
+    starts = swarm.evolution_starts(7, n, stream=(3,))
+    assert starts.pos.shape == (combos * repeats, n, 2) and starts.alpha.shape == (combos * repeats, n)
+    # each trial's orientations, sorted, are its combination's; every combination `repeats` times
+    got = np.sort(starts.alpha, axis=1).reshape(combos, repeats, n)
+    want = orientations.combinations(4, n).astype(np.float32)
+    np.testing.assert_array_equal(got, np.broadcast_to(want[:, None], got.shape))
+    # ring neighbours 25-30 cm apart, centred on the origin
+    side = np.linalg.norm(starts.pos - np.roll(starts.pos, 1, axis=1), axis=-1)
+    assert np.all((side > 25 - 1e-3) & (side < 30 + 1e-3)) and np.allclose(starts.pos.mean(axis=1), 0, atol=1e-4)
+    assert len({tuple(k) for k in starts.keys}) == len(starts.keys)
+
+
+def test_the_evolution_trial_set_is_keyed_by_seed_robots_and_generation():
+    a, again = swarm.evolution_starts(7, 3, stream=(3,)), swarm.evolution_starts(7, 3, stream=(3,))
+    for x, y in zip(a, again):
+        np.testing.assert_array_equal(x, y)
+    for other in (swarm.evolution_starts(7, 3, stream=(4,)), swarm.evolution_starts(8, 3, stream=(3,))):
+        assert not np.array_equal(a.keys, other.keys) and not np.array_equal(a.pos, other.pos)
+    # a ring has a direction: both orders of a combination of three different orientations occur
+    distinct = [tuple(row) for row in a.alpha if len(set(row.tolist())) == 3]
+    canonical = {min(r[i:] + r[:i] for i in range(3)) for r in distinct}
+    assert len(canonical) > len({tuple(sorted(r)) for r in distinct})
+    with pytest.raises(ValueError, match="n_robots"):
+        swarm.evolution_starts(7, 1)
+
+
+def test_evolution_limits_scale_with_the_spanning_pairs():
+    assert swarm.evolution_limits(2) == (250, 20)
+    assert swarm.evolution_limits(3) == (500, 40)
+    assert swarm.evolution_limits(4) == (750, 60)
+
+
+def test_n_robot_mean_fitness_is_batch_invariant(genotypes):
+    full = swarm.mean_fitness(genotypes, 5, 3, stream=(0,))
+    assert full.shape == (len(genotypes),) and np.all((full >= 0) & (full <= 100))
+    for k in range(len(genotypes)):
+        assert swarm.mean_fitness(genotypes[k:k + 1], 5, 3, stream=(0,))[0] == full[k]
+    assert not np.array_equal(full, swarm.mean_fitness(genotypes, 5, 3, stream=(1,)))
+
+
 def test_two_robot_start_is_today_s():
     """world.reset's positions and noisy headings, bit for bit (the orientation noise is today's stream)."""
     trials = evaluate.make_trials(4, [[0.3, 1.2]], 64)

@@ -24,9 +24,16 @@ def duplets(n: int) -> np.ndarray:
 
     (alpha, beta) == (beta, alpha), so only alpha <= beta is listed.
     """
+    return combinations(n, 2)
+
+
+def combinations(n: int, k: int) -> np.ndarray:
+    """All combinations with repetition of Theta_n for k robots, shape (n_duplets(n, k), k), radians, each
+    in non-decreasing order: eq. 3's set for k robots (k = 2: the duplets)."""
+    if int(k) != k or k < 1:
+        raise ValueError(f"k must be a positive integer, got {k!r}")
     angles = theta(n)
-    pairs = list(combinations_with_replacement(range(int(n)), 2))
-    return np.array([[angles[i], angles[j]] for i, j in pairs], dtype=np.float64)
+    return np.array([angles[list(c)] for c in combinations_with_replacement(range(int(n)), int(k))], dtype=np.float64)
 
 
 def is_symmetric(duplet_array) -> np.ndarray:

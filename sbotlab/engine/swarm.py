@@ -63,6 +63,15 @@ N = 2 is today's world: with the same key, start and genotype, until the
 first grip, positions, headings, apertures and the grip step are bitwise
 those of ``world.step`` (tests/test_swarm.py).
 
+For evolving N robots (section 5 generalised; ``book/reconstruction.md``):
+``evolution_starts`` is the trial set (every combination with repetition of
+Theta_4 for N robots, on the ring), ``evolution_limits`` the trial's length and
+collision limit (section 5's, times the N - 1 spanning pairs),
+``run_population`` runs a population on common trials, and ``mean_fitness``
+scores it with ``fitness.swarm_trial_fitness``.  With two robots, 250 steps
+and 20 collisions, ``run_population`` gives every trial's steps, collisions,
+sum of K(t) and grip of the two-robot evaluation, and its fitness is eq. 4-7's.
+
 Arrays are (robot, component..., *batch) as in sbotlab.engine.world, any batch
 axes last.  ``run`` runs every trial through one batched, jitted path, each
 trial with its own key, in batches padded to ``rows.PAD_MULTIPLE``
@@ -78,10 +87,12 @@ import numpy as np
 import jax
 import jax.numpy as jnp
 
+from sbotlab.data.paper import MAX_COLLISIONS, MAX_STEPS
 from sbotlab.data.seeds import is_seed
-from sbotlab.engine import ctrnn, evaluate, loop, sensors, world
+from sbotlab.engine import ctrnn, evaluate, fitness, loop, sensors, world
 from sbotlab.engine._xla import materialise
-from sbotlab.engine.orientations import theta
+from sbotlab.engine.orientations import combinations, n_duplets, theta
+from sbotlab.engine.params import NO_COLLISION_LIMIT
 from sbotlab.engine.rows import TRAJECTORY_ROWS_PER_CALL as ROWS_PER_CALL
 from sbotlab.engine.rows import padded_rows
 
@@ -100,7 +111,7 @@ class SwarmState(NamedTuple):
     gs_steps: jnp.ndarray  # (*B) steps in which any robot's GS was on (sum K(t) of eq. 7)
     grips: jnp.ndarray  # (N, N, *B) bool: i grips j
     grip_step: jnp.ndarray  # (N, N, *B) int32: step count at which i gripped j, -1 never
-    done: jnp.ndarray  # (*B) bool: one structure, or max_steps
+    done: jnp.ndarray  # (*B) bool: one structure, max_steps, or max_collisions (run: none)
     firing: jnp.ndarray | None = None  # as world.State.firing
 
 
@@ -321,13 +332,14 @@ def step(params: world.Params, state: SwarmState, key):
     # The structures change only with a new grip: most steps skip the connectivity test.
     joined = jax.lax.cond(jnp.any(new_grips), connected, lambda g: jnp.zeros(g.shape[2:], bool), grips)
     t = state.t + 1
+    n_collisions = state.n_collisions + jnp.sum(penalised, axis=0, dtype=jnp.int32)
     new_state = SwarmState(
         pos, head, aperture, ready, y, t,
-        n_collisions=state.n_collisions + jnp.sum(penalised, axis=0, dtype=jnp.int32),
+        n_collisions=n_collisions,
         gs_steps=state.gs_steps + jnp.any(gs, axis=0).astype(jnp.int32),  # as world.step counts K(t)
         grips=grips,
         grip_step=jnp.where(new_grips, t, state.grip_step),
-        done=state.done | joined | (t >= w.max_steps),
+        done=state.done | joined | (t >= w.max_steps) | (n_collisions >= w.max_collisions),
         firing=firing,
     )
     info = StepInfo(inputs=inputs, outputs=outputs, collisions=jnp.sum(penalised, axis=0, dtype=jnp.int32),
@@ -403,6 +415,75 @@ def ring_starts(seed: int, n_robots: int, n_trials: int, spacing=SPACING_RANGE, 
 
 
 
+EVOLUTION_TRIALS = 40  # section 5's trials per genotype: the least an N-robot evolution's trial set holds
+
+
+@partial(jax.jit, static_argnums=(2,))
+def _evolution_draws(base, index, n_robots: int):
+    def one(k):
+        layout, order, sim = jax.random.split(jax.random.fold_in(base, k), 3)
+        return (jax.random.uniform(layout, (2,)), jax.random.permutation(order, n_robots),
+                jax.random.key_data(sim))
+
+    return jax.vmap(one)(index)
+
+
+def evolution_trials(n_robots: int, theta_n: int = 4) -> tuple[int, int]:
+    """(orientation combinations, repeats) of an N-robot evolution's trial set: every combination with repetition
+    of Theta_n for N robots (eq. 3), each repeated until the set holds at least EVOLUTION_TRIALS trials
+    (two robots, Theta_4: the paper's 10 duplets x 4)."""
+    combos = n_duplets(theta_n, _count("n_robots", n_robots, 2))
+    return combos, -(-EVOLUTION_TRIALS // combos)
+
+
+def evolution_starts(seed: int, n_robots: int, stream=(), theta_n: int = 4, spacing=SPACING_RANGE) -> Starts:
+    """Section 5's trial set for N robots: each orientation combination of Theta_n (``evolution_trials``), repeated,
+    on the ring of ``ring_starts`` (neighbours ``spacing`` cm apart, the ring turned at random).
+
+    A combination's orientations go to the ring's places in a random order drawn per trial (a ring has a
+    direction, so (0, 90, 180) and (0, 180, 90) are different starts).  Trial k (combination k // repeats) is keyed
+    by (seed, n_robots, *stream, k): ``stream`` separates uses of one seed, (generation,) in evolution.
+    """
+    if not is_seed(seed):
+        raise ValueError(f"seed must be an integer in [0, 2**32), got {seed!r}")
+    n_robots = _count("n_robots", n_robots, 2)
+    combos, repeats = evolution_trials(n_robots, theta_n)
+    lo, hi = map(float, spacing)
+    if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo <= hi):
+        raise ValueError(f"spacing must satisfy 0 < low <= high, got {spacing!r}")
+    base = jax.random.fold_in(jax.random.key(int(seed)), n_robots)
+    for s in stream:
+        if not is_seed(s):
+            raise ValueError(f"stream entries must be integers in [0, 2**32), got {s!r}")
+        base = jax.random.fold_in(base, int(s))
+    n_trials = combos * repeats
+    u, order, keys = (np.asarray(a) for a in _evolution_draws(base, jnp.arange(n_trials), n_robots))
+    side = lo + (hi - lo) * u[:, 0].astype(np.float64)
+    radius = side / (2.0 * np.sin(np.pi / n_robots))
+    angle = 2.0 * np.pi * (u[:, 1:2].astype(np.float64) + np.arange(n_robots) / n_robots)
+    pos = radius[:, None, None] * np.stack([np.cos(angle), np.sin(angle)], axis=-1)
+    combo = combinations(theta_n, n_robots)[np.repeat(np.arange(combos), repeats)]
+    alpha = np.take_along_axis(combo, order, axis=1)
+    return Starts(pos=pos.astype(np.float32), alpha=alpha.astype(np.float32), keys=keys.astype(np.uint32))
+
+
+def evolution_limits(n_robots: int) -> tuple[int, int]:
+    """(max_steps, max_collisions) of an N-robot evolution trial: section 5's 250 steps and 20 collisions per
+    spanning pair, times N - 1 (the grips one structure of N robots needs)."""
+    pairs = _count("n_robots", n_robots, 2) - 1
+    return MAX_STEPS * pairs, MAX_COLLISIONS * pairs
+
+
+def mean_fitness(genotypes, seed: int, n_robots: int, stream=(), world_overrides=None, noise_scale=1.0):
+    """Mean N-robot fitness (``fitness.swarm_trial_fitness``) of each genotype over ``evolution_starts``: the GA's
+    fitness for evolving N robots.  Returns (G,) float64; for N = 2 with the same trials it is section 5's."""
+    starts = evolution_starts(seed, n_robots, stream)
+    max_steps, max_collisions = evolution_limits(n_robots)
+    r = run_population(genotypes, starts, max_steps, max_collisions, world_overrides, noise_scale)
+    F = fitness.swarm_trial_fitness(r.final_pos, r.n_collisions, r.grip_step >= 0, r.gs_steps, r.steps)
+    return F.mean(axis=1)
+
+
 def _count(name, value, least):
     if isinstance(value, bool) or int(value) != value or value < least:
         raise ValueError(f"{name} must be an integer >= {least}, got {value!r}")
@@ -443,10 +524,12 @@ def advancing(params, run_keys):
     return advance
 
 
-@partial(jax.jit, static_argnums=(5,))
-def _run_rows(net, pos, alpha, keys, w, n_frames: int):
-    """Trials of one genotype, batch axis last; n_frames 0: to the end (early exit), else every step's frame."""
-    params = world.Params(net=jax.tree.map(lambda p: p[..., None], net), world=w)
+@partial(jax.jit, static_argnums=(6,))
+def _run_rows(nets, row_genotype, pos, alpha, keys, w, n_frames: int):
+    """Trials of the genotypes ``nets`` (batch axis last), row k run by genotype ``row_genotype[k]``; n_frames 0:
+    to the end (early exit), else every step's frame."""
+    net = jax.tree.map(lambda p: jnp.take(p, row_genotype, axis=-1), nets)
+    params = world.Params(net=net, world=w)
     reset_keys, run_keys = evaluate._split_keys(keys)
     state = with_firing(params, reset(params, reset_keys, pos, alpha))
     advance = advancing(params, run_keys)
@@ -465,6 +548,40 @@ def _run_rows(net, pos, alpha, keys, w, n_frames: int):
     return final.grip_step, final.n_collisions, final.t, final.gs_steps, final.pos, frames
 
 
+def _world_for(max_steps, max_collisions, world_overrides, noise_scale):
+    overrides = dict(world_overrides or {})
+    clash = sorted({"max_steps", "max_collisions"} & set(overrides))
+    if clash:
+        raise ValueError(f"world_overrides cannot set {', '.join(clash)}: the swarm takes max_steps and the collision "
+                         "limit as arguments (run has no collision limit)")
+    w = evaluate._world(noise_scale, {**overrides, "max_steps": max_steps, "max_collisions": max_collisions})
+    return w, jax.tree.map(lambda x: jnp.asarray(x, jnp.float32), w)
+
+
+def _run_all(nets, row_genotype, starts: Starts, w_tree, n_frames: int):
+    """Every row through ``_run_rows`` in calls of TRAJECTORY_ROWS_PER_CALL, each padded: (T, ...) NumPy results."""
+    pos = np.moveaxis(starts.pos, 0, -1)  # (N, 2, T)
+    alpha = np.moveaxis(starts.alpha, 0, -1)  # (N, T)
+    parts = []
+    n_rows = len(starts.keys)
+    for start in range(0, n_rows, ROWS_PER_CALL):
+        stop = min(start + ROWS_PER_CALL, n_rows)
+        size = padded_rows(stop - start)
+        pad = lambda a: np.moveaxis(evaluate._pad(np.moveaxis(a[..., start:stop], -1, 0), size), 0, -1)  # noqa: E731
+        res = _run_rows(nets, evaluate._pad(row_genotype[start:stop], size), pad(pos), pad(alpha),
+                        evaluate._pad(starts.keys[start:stop], size), w_tree, n_frames)
+        parts.append(jax.tree.map(lambda a: np.moveaxis(np.asarray(a), -1, 0)[:stop - start], res))
+    return tuple(jax.tree.map(lambda *xs: np.concatenate(xs), *[p[i] for p in parts]) for i in range(6))
+
+
+def _result(grip_step, n_collisions, steps, gs_steps, final_pos) -> Result:
+    never = np.iinfo(np.int32).max
+    gripped = np.where(grip_step >= 0, grip_step, never).min(axis=(-2, -1))
+    return Result(grip_step=grip_step.astype(np.int32), first_grip_step=np.where(gripped == never, -1, gripped).astype(np.int32),
+                  n_collisions=n_collisions.astype(np.int32), steps=steps.astype(np.int32),
+                  gs_steps=gs_steps.astype(np.int32), final_pos=final_pos)
+
+
 def run(genotype, starts: Starts, max_steps: int, world_overrides=None, noise_scale=1.0, frames=False) -> Result:
     """Every trial of one genotype through one batched, jitted path (the module's Model).
 
@@ -478,34 +595,33 @@ def run(genotype, starts: Starts, max_steps: int, world_overrides=None, noise_sc
     if g.shape[0] != 1:
         raise ValueError(f"the swarm runs one genotype at a time, got {g.shape[0]}")
     max_steps = _count("max_steps", max_steps, 1)
-    overrides = dict(world_overrides or {})
-    clash = sorted({"max_steps", "max_collisions"} & set(overrides))
-    if clash:
-        raise ValueError(f"world_overrides cannot set {', '.join(clash)}: the swarm takes max_steps as an argument "
-                         "and has no collision limit")
-    w = evaluate._world(noise_scale, {**overrides, "max_steps": max_steps})
+    w, w_tree = _world_for(max_steps, NO_COLLISION_LIMIT, world_overrides, noise_scale)
     starts = _validate_starts(starts, w.radius)
-    net = ctrnn.decode(jnp.asarray(g[0]))
-    w_tree = jax.tree.map(lambda x: jnp.asarray(x, jnp.float32), w)
-    pos = np.moveaxis(starts.pos, 0, -1)  # (N, 2, T)
-    alpha = np.moveaxis(starts.alpha, 0, -1)  # (N, T)
-    parts = []
-    n_trials = len(starts.keys)
-    for start in range(0, n_trials, ROWS_PER_CALL):
-        stop = min(start + ROWS_PER_CALL, n_trials)
-        size = padded_rows(stop - start)
-        pad = lambda a: np.moveaxis(evaluate._pad(np.moveaxis(a[..., start:stop], -1, 0), size), 0, -1)
-        res = _run_rows(net, pad(pos), pad(alpha), evaluate._pad(starts.keys[start:stop], size), w_tree,
-                        max_steps if frames else 0)
-        parts.append(jax.tree.map(lambda a: np.moveaxis(np.asarray(a), -1, 0)[:stop - start], res))
-    grip_step, n_collisions, steps, gs_steps, final_pos, frame_parts = (
-        jax.tree.map(lambda *xs: np.concatenate(xs), *[p[i] for p in parts]) for i in range(6))
-    gripped = np.where(grip_step >= 0, grip_step, np.iinfo(np.int32).max).min(axis=(1, 2))
-    first = np.where(gripped == np.iinfo(np.int32).max, -1, gripped).astype(np.int32)
-    result = Result(grip_step=grip_step.astype(np.int32), first_grip_step=first,
-                    n_collisions=n_collisions.astype(np.int32), steps=steps.astype(np.int32),
-                    gs_steps=gs_steps.astype(np.int32), final_pos=final_pos)
+    nets = ctrnn.decode(jnp.asarray(g))
+    rows = np.zeros(len(starts.keys), np.int32)
+    *results, frame_parts = _run_all(nets, rows, starts, w_tree, max_steps if frames else 0)
+    result = _result(*results)
     if not frames:
         return result
     f_pos, f_head, f_aperture = frame_parts  # (T, S + 1, N, ...)
     return result._replace(pos=f_pos, head=f_head, aperture=f_aperture)
+
+
+def run_population(genotypes, starts: Starts, max_steps: int, max_collisions: int, world_overrides=None,
+                   noise_scale=1.0) -> Result:
+    """Every genotype (G, 263) on every trial of ``starts`` (the same trials for all: common random numbers), as
+    evolution evaluates a population; a trial also ends at ``max_collisions`` penalised collisions.
+
+    Results have the axes (genotype, trial, ...); row (g, t) is bitwise what ``run`` would give genotype g
+    on trial t with the same limits, whatever else is in the batch.
+    """
+    g = ctrnn.validate_genotypes(genotypes)
+    max_steps = _count("max_steps", max_steps, 1)
+    max_collisions = _count("max_collisions", max_collisions, 1)
+    w, w_tree = _world_for(max_steps, max_collisions, world_overrides, noise_scale)
+    starts = _validate_starts(starts, w.radius)
+    n_genotypes, n_trials = len(g), len(starts.keys)
+    rows = np.repeat(np.arange(n_genotypes, dtype=np.int32), n_trials)
+    tiled = Starts(*(np.tile(a, (n_genotypes,) + (1,) * (a.ndim - 1)) for a in starts))
+    *results, _ = _run_all(ctrnn.decode(jnp.asarray(g)), rows, tiled, w_tree, 0)
+    return _result(*(a.reshape((n_genotypes, n_trials) + a.shape[1:]) for a in results))
