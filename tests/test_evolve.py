@@ -1,4 +1,5 @@
 """Evolution runs: dataset content, resume after SIGKILL (bitwise), CLI errors."""
+import json
 import os
 import signal
 import subprocess
@@ -152,6 +153,56 @@ def test_resume_after_sigkill_is_bitwise_identical(reference_run, tmp_path, when
     _vars_equal(reference_run, out)
     assert io.open_dataset(ckpt).attrs["next_generation"] == 8
     assert not list(tmp_path.glob(".*.tmp")), "the resumed run clears the killed attempt's temporaries"
+
+
+# ------------------------------------------------------------------ N robots
+
+
+@pytest.fixture(scope="module")
+def three_robot_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("three") / "run.nc"
+    evolve.evolve(evolve.RunConfig(3, run_config(3, generations=6, **SMALL).evolution, n_robots=3), out,
+                  log=lambda s: None)
+    return out
+
+
+def test_a_three_robot_run_records_its_robots_and_the_n_robot_fitness(three_robot_run, reference_run):
+    ds = io.open_dataset(three_robot_run)
+    assert ds.sizes == {"generation": 6, "gene": 263, "individual": 10}
+    assert json.loads(ds.attrs["evolution_config"])["n_robots"] == 3
+    assert "n_robots" not in json.loads(io.open_dataset(reference_run).attrs["evolution_config"])
+    # the best genotype of the last generation scores its recorded fitness on that generation's N-robot trials
+    from sbotlab.engine import swarm
+
+    F, _ = swarm.mean_fitness(ds.best_genotype.values[-1:], 3, 3, stream=(5,), theta_n=SMALL["theta_n"])
+    assert F[0] == ds.best_fitness.values[-1]
+    steps = ds.trial_steps.values
+    assert np.all(steps >= 10 * 40) and np.all(steps <= 10 * 40 * 500)
+    assert not np.array_equal(ds.best_fitness.values, io.open_dataset(reference_run).best_fitness.values[:6])
+
+
+@pytest.mark.slow  # a pipeline command in its own process
+def test_a_three_robot_run_resumes_bitwise_after_sigkill(three_robot_run, tmp_path):
+    out, ckpt = tmp_path / "run.nc", tmp_path / "ckpt.nc"
+    args = ["evolve", "--seed=3", "--generations=6", "--n-robots=3", f"--out={out}", f"--checkpoint={ckpt}",
+            "--no-progress", *CLI_SMALL]
+    _kill_when(_cli(*args), "generation 5/6")
+    assert io.open_dataset(ckpt).attrs["next_generation"] == 4 and not out.exists()
+    resumed = _cli(*args)
+    log = resumed.communicate(timeout=300)[0]
+    assert resumed.returncode == 0, log
+    assert "resuming seed 3" in log and "at generation 4" in log
+    _vars_equal(three_robot_run, out)
+    # a two-robot run refuses the three-robot checkpoint
+    two = _cli("evolve", "--seed=3", "--generations=6", f"--out={tmp_path / 'two.nc'}", f"--checkpoint={ckpt}",
+               "--no-progress", *CLI_SMALL)
+    log = two.communicate(timeout=300)[0]
+    assert two.returncode != 0 and "n_robots" in log, log
+
+
+def test_n_robots_below_two_is_refused():
+    with pytest.raises(ValueError, match="n_robots"):
+        evolve.RunConfig(3, run_config(3, **SMALL).evolution, n_robots=1)
 
 
 def test_checkpoint_of_other_config_is_refused(tmp_path):

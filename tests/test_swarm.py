@@ -390,11 +390,12 @@ def test_evolution_limits_scale_with_the_spanning_pairs():
 
 
 def test_n_robot_mean_fitness_is_batch_invariant(genotypes):
-    full = swarm.mean_fitness(genotypes, 5, 3, stream=(0,))
+    full, steps = swarm.mean_fitness(genotypes, 5, 3, stream=(0,))
     assert full.shape == (len(genotypes),) and np.all((full >= 0) & (full <= 100))
+    assert len(genotypes) * 40 <= steps <= len(genotypes) * 40 * 500
     for k in range(len(genotypes)):
-        assert swarm.mean_fitness(genotypes[k:k + 1], 5, 3, stream=(0,))[0] == full[k]
-    assert not np.array_equal(full, swarm.mean_fitness(genotypes, 5, 3, stream=(1,)))
+        assert swarm.mean_fitness(genotypes[k:k + 1], 5, 3, stream=(0,))[0][0] == full[k]
+    assert not np.array_equal(full, swarm.mean_fitness(genotypes, 5, 3, stream=(1,))[0])
 
 
 def test_two_robot_start_is_today_s():

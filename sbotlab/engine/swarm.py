@@ -474,14 +474,16 @@ def evolution_limits(n_robots: int) -> tuple[int, int]:
     return MAX_STEPS * pairs, MAX_COLLISIONS * pairs
 
 
-def mean_fitness(genotypes, seed: int, n_robots: int, stream=(), world_overrides=None, noise_scale=1.0):
+def mean_fitness(genotypes, seed: int, n_robots: int, stream=(), theta_n: int = 4, world_overrides=None,
+                 noise_scale=1.0) -> tuple[np.ndarray, int]:
     """Mean N-robot fitness (``fitness.swarm_trial_fitness``) of each genotype over ``evolution_starts``: the GA's
-    fitness for evolving N robots.  Returns (G,) float64; for N = 2 with the same trials it is section 5's."""
-    starts = evolution_starts(seed, n_robots, stream)
+    fitness for evolving N robots.  Returns ((G,) float64, trial-steps simulated); for N = 2 on the same trials
+    the fitness is section 5's."""
+    starts = evolution_starts(seed, n_robots, stream, theta_n)
     max_steps, max_collisions = evolution_limits(n_robots)
     r = run_population(genotypes, starts, max_steps, max_collisions, world_overrides, noise_scale)
     F = fitness.swarm_trial_fitness(r.final_pos, r.n_collisions, r.grip_step >= 0, r.gs_steps, r.steps)
-    return F.mean(axis=1)
+    return F.mean(axis=1), int(r.steps.astype(np.int64).sum())
 
 
 def _count(name, value, least):

@@ -11,6 +11,13 @@ and the final dataset is bitwise equal to an uninterrupted run's.
 ``sbotlab evolve --seed 1 2 3 --out a.nc b.nc c.nc`` evolves several runs as
 one program (``evolution.batch_runs``): each generation evaluates all runs'
 populations in one engine batch, and each run is bitwise the run evolved alone.
+
+``--n-robots N`` (N > 2) evolves the same network for N robots in the N-robot
+world (``sbotlab.engine.swarm``): each genotype's trials are
+``swarm.evolution_starts`` of (seed, N, generation) on Theta_n (every
+combination of Theta_n for N robots, repeated to at least 40 trials), its
+fitness the N-robot generalisation of eqs. 4-7 (``fitness.swarm_trial_fitness``);
+``trials_per_duplet`` does not apply.  Checkpoints and resuming work as for two.
 """
 from __future__ import annotations
 
@@ -44,10 +51,13 @@ class RunConfig:
 
     seed: int
     evolution: EvolutionConfig
+    n_robots: int = 2  # robots in each trial: 2 is section 5's world, more the N-robot world
 
     def __post_init__(self):
         if not is_seed(self.seed):
             raise ValueError(f"seed must be in [0, 2**32), got {self.seed}")
+        if isinstance(self.n_robots, bool) or int(self.n_robots) != self.n_robots or self.n_robots < 2:
+            raise ValueError(f"n_robots must be an integer >= 2, got {self.n_robots!r}")
 
     @property
     def generations(self) -> int:
@@ -60,11 +70,14 @@ class RunConfig:
         """The settings the run depends on, as its datasets and checkpoint record them: the seed and the
         evolution section less the run count and scheduling."""
         section = self.evolution.section()
-        return {"seed": self.seed, **{k: section[k] for k in EvolutionConfig.run_keys()}}
+        settings = {"seed": self.seed, **{k: section[k] for k in EvolutionConfig.run_keys()}}
+        if self.n_robots != 2:  # two-robot runs keep section 5's record, which names no robot count
+            settings["n_robots"] = int(self.n_robots)
+        return settings
 
 
-def run_configs(evolution: EvolutionConfig, seeds) -> list[RunConfig]:
-    return [RunConfig(int(seed), evolution) for seed in seeds]
+def run_configs(evolution: EvolutionConfig, seeds, n_robots: int = 2) -> list[RunConfig]:
+    return [RunConfig(int(seed), evolution, n_robots) for seed in seeds]
 
 
 def generation_trials(cfg: RunConfig, generation: int):
@@ -72,6 +85,21 @@ def generation_trials(cfg: RunConfig, generation: int):
 
     evo = cfg.evolution
     return make_trials(cfg.seed, orientations.duplets(evo.theta_n), evo.trials_per_duplet, stream=(generation,))
+
+
+def generation_fitness(runs, populations) -> list[tuple[np.ndarray, int]]:
+    """(mean fitness per genotype, trial-steps simulated) of each run's population at its current generation."""
+    cfg = runs[0].cfg
+    if cfg.n_robots == 2:
+        from sbotlab.engine.evaluate import mean_fitness_sets
+
+        return mean_fitness_sets([(pop, generation_trials(r.cfg, r.state.generation)) for r, pop in zip(runs, populations)],
+                                 cfg.evolution.noise_scale)
+    from sbotlab.engine import swarm
+
+    return [swarm.mean_fitness(pop, r.cfg.seed, r.cfg.n_robots, stream=(r.state.generation,),
+                               theta_n=r.cfg.evolution.theta_n, noise_scale=r.cfg.evolution.noise_scale)
+            for r, pop in zip(runs, populations)]
 
 
 class History:
@@ -299,8 +327,6 @@ def evolve_runs(cfgs, outs, checkpoints=None, log=None, workflow_config=None, pr
     run resumes from its own checkpoint, wherever it stands; runs that are
     already finished drop out of the batch.
     """
-    from sbotlab.engine.evaluate import mean_fitness_sets
-
     cfgs = list(cfgs)
     outs, checkpoints = _check_batch(cfgs, list(outs), list(checkpoints or [None] * len(cfgs)))
     default_log = log is None
@@ -335,8 +361,7 @@ def evolve_runs(cfgs, outs, checkpoints=None, log=None, workflow_config=None, pr
             break
         t0 = time.perf_counter()
         populations = [ga.ask(params, r.state) for r in active]
-        results = mean_fitness_sets([(pop, generation_trials(r.cfg, r.state.generation)) for r, pop in zip(active, populations)],
-                                    cfgs[0].evolution.noise_scale)
+        results = generation_fitness(active, populations)
         done_here += 1
         step = time.perf_counter() - t0
         per_gen = (time.perf_counter() - started) / done_here
@@ -415,6 +440,8 @@ def evolve_arguments(p):
     p.add_argument("--out", nargs="+", required=True, help="output netCDF file, one per seed")
     p.add_argument("--checkpoint", nargs="+", default=None, help="checkpoint file, one per seed (default: OUT.checkpoint.nc)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar (log lines only)")
+    p.add_argument("--n-robots", type=int, default=2,
+                   help="robots per trial: 2 (section 5), or more in the N-robot world with the N-robot fitness")
     sections.add_options(p, RUN_SETTINGS)
     return _run_cli
 
@@ -435,7 +462,7 @@ def _run_cli(args):
     checkpoints = [writable_output(c) for c in args.checkpoint] if args.checkpoint else [None] * n
     (evolution,), config = sections.from_args(args, RUN_SETTINGS)  # the workflow schema's ranges, e.g. theta_n <= 360
     try:
-        cfgs = run_configs(evolution, args.seed)
+        cfgs = run_configs(evolution, args.seed, args.n_robots)
         _check_batch(cfgs, outs, checkpoints)  # shared seeds or files, an output that is its own checkpoint
     except ValueError as exc:
         raise UsageError(str(exc)) from exc
