@@ -41,3 +41,7 @@ def test_the_pilot_reads_each_run_s_robot_count_and_tests_its_last_best(tmp_path
         assert 0 <= lo <= r["one_structure"] / r["trials"] <= hi <= 1
         assert r["one_structure"] <= r["any_grip"] <= r["trials"] and 1 <= r["largest"] <= r["n_robots"]
     assert not np.isnan(rows[0]["collisions"])
+    # an earlier generation's best, for runs of different lengths
+    assert _pilot().main(["--cloned", str(two), "--robots", "2", "--trials", "8", "--generation", "0"]) == 0
+    first = json.loads(capsys.readouterr().out.strip().splitlines()[-1])[0]
+    assert first["generation"] == 0 and first["best_F"] == float(io.open_dataset(two).best_fitness.values[0])
