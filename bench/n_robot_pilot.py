@@ -7,13 +7,14 @@ controller (``sbotlab.stages.scalability``): ``--trials`` ring starts per robot 
 25-30 cm apart, orientations from Theta_8, the paper's noise), no collision limit, the robot-test
 stage's time cap of 3,000 steps; one structure means all N robots joined by grips.  It prints one row
 per run and robot count (one structure, any grip, the largest structure, time to the first grip,
-penalised collisions) with 95 % Clopper-Pearson intervals, and a JSON line of the same for a
+penalised collisions, the three commonest shapes) with 95 % Clopper-Pearson intervals, and a JSON line of the same for a
 measurement file.  A run's robot count is read from its ``evolution_config`` (2 when it names none).
 """
 from __future__ import annotations
 
 import argparse
 import json
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -21,7 +22,7 @@ import numpy as np
 from sbotlab.analysis.statistics import binomial_ci
 from sbotlab.data import io
 from sbotlab.engine import swarm
-from sbotlab.stages.scalability import graph_measures
+from sbotlab.stages.scalability import graph_measures, trial_shape
 
 TIME_CAP = 3000  # steps: robot_tests.time_cap at every scale, which the scalability stage reads
 SEED = 7008  # the scalability stage's seed at the test and quick scales
@@ -46,7 +47,8 @@ def test_controller(genotype, n_robots: int, trials: int) -> dict:
     m = graph_measures(result.grip_step >= 0)
     one, grip = int(m["one_structure"].sum()), int((result.first_grip_step >= 0).sum())
     first = result.first_grip_step[result.first_grip_step >= 0]
-    return {"n_robots": n_robots, "trials": trials, "one_structure": one, "one_ci": binomial_ci(one, trials),
+    shapes = Counter(trial_shape(g >= 0) for g in result.grip_step).most_common(3)
+    return {"shapes": shapes, "n_robots": n_robots, "trials": trials, "one_structure": one, "one_ci": binomial_ci(one, trials),
             "any_grip": grip, "grip_ci": binomial_ci(grip, trials), "largest": float(m["largest"].mean()),
             "first_grip_s": float(np.median(first) * 0.2) if len(first) else float("nan"),
             "collisions": float(result.n_collisions.mean())}
@@ -73,7 +75,8 @@ def main(argv=None) -> int:
                   f"{row['best_F']:.1f}) N={n}: "
                   f"one structure {row['one_structure']}/{row['trials']} [{lo:.0%}, {hi:.0%}], any grip "
                   f"{row['any_grip']}/{row['trials']}, largest {row['largest']:.2f}, first grip "
-                  f"{row['first_grip_s']:.0f} s, collisions {row['collisions']:.0f}", flush=True)
+                  f"{row['first_grip_s']:.0f} s, collisions {row['collisions']:.0f}; "
+                  + ", ".join(f"{name} {k}" for name, k in row["shapes"]), flush=True)
     print(json.dumps(rows))
     return 0
 

@@ -36,6 +36,7 @@ def test_the_pilot_reads_each_run_s_robot_count_and_tests_its_last_best(tmp_path
     result = swarm.run(best, swarm.ring_starts(_pilot().SEED, 3, 8), _pilot().TIME_CAP)
     assert rows[1]["one_structure"] == int(graph_measures(result.grip_step >= 0)["one_structure"].sum())
     assert rows[1]["collisions"] == float(result.n_collisions.mean())
+    assert sum(k for _, k in rows[1]["shapes"]) <= 8 and rows[1]["shapes"][0][1] >= 3  # three shapes at most
     for r in rows:
         lo, hi = r["one_ci"]
         assert 0 <= lo <= r["one_structure"] / r["trials"] <= hi <= 1
