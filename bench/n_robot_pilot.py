@@ -22,6 +22,7 @@ import numpy as np
 from sbotlab.analysis.statistics import binomial_ci
 from sbotlab.data import io
 from sbotlab.engine import swarm
+from sbotlab.engine.params import WorldParams
 from sbotlab.stages.scalability import graph_measures, trial_shape
 
 TIME_CAP = 3000  # steps: robot_tests.time_cap at every scale, which the scalability stage reads
@@ -50,7 +51,7 @@ def test_controller(genotype, n_robots: int, trials: int) -> dict:
     shapes = Counter(trial_shape(g >= 0) for g in result.grip_step).most_common(3)
     return {"shapes": shapes, "n_robots": n_robots, "trials": trials, "one_structure": one, "one_ci": binomial_ci(one, trials),
             "any_grip": grip, "grip_ci": binomial_ci(grip, trials), "largest": float(m["largest"].mean()),
-            "first_grip_s": float(np.median(first) * 0.2) if len(first) else float("nan"),
+            "first_grip_s": float(np.median(first) * WorldParams().dt) if len(first) else float("nan"),
             "collisions": float(result.n_collisions.mean())}
 
 

@@ -394,24 +394,38 @@ def ring_starts(seed: int, n_robots: int, n_trials: int, spacing=SPACING_RANGE, 
     Trial k's key folds (seed, n_robots, k), so a trial never depends on how
     many trials were asked for.  The ring's centre is the origin (the robots' centroid).
     """
-    if not is_seed(seed):
-        raise ValueError(f"seed must be an integer in [0, 2**32), got {seed!r}")
     n_robots, n_trials, n_orient = _count("n_robots", n_robots, 2), _count("n_trials", n_trials, 1), \
         _count("orientations", orientations, 1)
-    lo, hi = map(float, spacing)
-    if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo <= hi):
-        raise ValueError(f"spacing must satisfy 0 < low <= high, got {spacing!r}")
-    base = jax.random.fold_in(jax.random.key(int(seed)), n_robots)
+    base, lo, hi = _ring_base(seed, n_robots, spacing)
     # Drawn in fixed blocks of trial indices (one compilation); each trial's draws depend on its index alone.
     blocks = [_ring_draws(base, jnp.arange(start, start + _RING_BLOCK), n_robots, n_orient)
               for start in range(0, n_trials, _RING_BLOCK)]
     u, idx, keys = (np.concatenate([np.asarray(b[k]) for b in blocks])[:n_trials] for k in range(3))
+    return Starts(pos=_ring_positions(u, n_robots, lo, hi), alpha=theta(n_orient)[idx].astype(np.float32),
+                  keys=keys.astype(np.uint32))
+
+
+def _ring_base(seed, n_robots: int, spacing, stream=()):
+    """(key of (seed, n_robots, *stream), low, high spacing): what every ring start rule draws from."""
+    if not is_seed(seed):
+        raise ValueError(f"seed must be an integer in [0, 2**32), got {seed!r}")
+    lo, hi = map(float, spacing)
+    if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo <= hi):
+        raise ValueError(f"spacing must satisfy 0 < low <= high, got {spacing!r}")
+    base = jax.random.fold_in(jax.random.key(int(seed)), n_robots)
+    for s in stream:
+        if not is_seed(s):
+            raise ValueError(f"stream entries must be integers in [0, 2**32), got {s!r}")
+        base = jax.random.fold_in(base, int(s))
+    return base, lo, hi
+
+
+def _ring_positions(u, n_robots: int, lo: float, hi: float) -> np.ndarray:
+    """(T, N, 2) float32 centres: neighbours lo + (hi - lo) u[:, 0] cm apart, the ring turned by u[:, 1] turns."""
     side = lo + (hi - lo) * u[:, 0].astype(np.float64)
     radius = side / (2.0 * np.sin(np.pi / n_robots))
     angle = 2.0 * np.pi * (u[:, 1:2].astype(np.float64) + np.arange(n_robots) / n_robots)
-    pos = radius[:, None, None] * np.stack([np.cos(angle), np.sin(angle)], axis=-1)
-    return Starts(pos=pos.astype(np.float32), alpha=theta(n_orient)[idx].astype(np.float32),
-                  keys=keys.astype(np.uint32))
+    return (radius[:, None, None] * np.stack([np.cos(angle), np.sin(angle)], axis=-1)).astype(np.float32)
 
 
 
@@ -444,27 +458,13 @@ def evolution_starts(seed: int, n_robots: int, stream=(), theta_n: int = 4, spac
     direction, so (0, 90, 180) and (0, 180, 90) are different starts).  Trial k (combination k // repeats) is keyed
     by (seed, n_robots, *stream, k): ``stream`` separates uses of one seed, (generation,) in evolution.
     """
-    if not is_seed(seed):
-        raise ValueError(f"seed must be an integer in [0, 2**32), got {seed!r}")
     n_robots = _count("n_robots", n_robots, 2)
     combos, repeats = evolution_trials(n_robots, theta_n)
-    lo, hi = map(float, spacing)
-    if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo <= hi):
-        raise ValueError(f"spacing must satisfy 0 < low <= high, got {spacing!r}")
-    base = jax.random.fold_in(jax.random.key(int(seed)), n_robots)
-    for s in stream:
-        if not is_seed(s):
-            raise ValueError(f"stream entries must be integers in [0, 2**32), got {s!r}")
-        base = jax.random.fold_in(base, int(s))
-    n_trials = combos * repeats
-    u, order, keys = (np.asarray(a) for a in _evolution_draws(base, jnp.arange(n_trials), n_robots))
-    side = lo + (hi - lo) * u[:, 0].astype(np.float64)
-    radius = side / (2.0 * np.sin(np.pi / n_robots))
-    angle = 2.0 * np.pi * (u[:, 1:2].astype(np.float64) + np.arange(n_robots) / n_robots)
-    pos = radius[:, None, None] * np.stack([np.cos(angle), np.sin(angle)], axis=-1)
+    base, lo, hi = _ring_base(seed, n_robots, spacing, stream)
+    u, order, keys = (np.asarray(a) for a in _evolution_draws(base, jnp.arange(combos * repeats), n_robots))
     combo = combinations(theta_n, n_robots)[np.repeat(np.arange(combos), repeats)]
     alpha = np.take_along_axis(combo, order, axis=1)
-    return Starts(pos=pos.astype(np.float32), alpha=alpha.astype(np.float32), keys=keys.astype(np.uint32))
+    return Starts(pos=_ring_positions(u, n_robots, lo, hi), alpha=alpha.astype(np.float32), keys=keys.astype(np.uint32))
 
 
 def evolution_limits(n_robots: int) -> tuple[int, int]:
