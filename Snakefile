@@ -56,6 +56,11 @@ if CHOSEN == "evolved":  # the variants re-run evolution
 
 
 include: "workflow/rules/figures.smk"
+if CHOSEN == "evolved":  # the N-robot study evolves its own controllers (none unless swarm_evolution.n_robots)
+
+    include: "workflow/rules/swarm.smk"
+
+
 include: "workflow/rules/book.smk"
 
 

@@ -12,7 +12,8 @@ from sbotlab.settings.config import ConfigError, knob
 
 SECTIONS = (sections.EvolutionConfig, sections.SelectionConfig, sections.PostevalConfig, sections.SnapshotsConfig,
             sections.RaceSampleConfig, sections.PoolRolesConfig, sections.RunFindingsConfig, sections.RoleMapConfig,
-            sections.NoiseConfig, sections.PhasesConfig, sections.RobotTestsConfig, sections.ScalabilityConfig)
+            sections.NoiseConfig, sections.PhasesConfig, sections.RobotTestsConfig, sections.ScalabilityConfig,
+            sections.SwarmEvolutionConfig)
 
 
 def _scale(name):

@@ -93,3 +93,12 @@ scalability:
   trials: 1000  # per number of robots
   spacing: [25.0, 30.0]  # cm between ring neighbours, one uniform draw per trial (section 5's start distances)
   seed: 7007
+# Evolving for N robots (chapter "Evolved for N robots"): off by default; config/swarm.yaml turns it on.
+swarm_evolution:
+  n_robots: []          # robot counts to evolve for, each into data/<scale>/swarm/n<N>/
+  runs: 20
+  generations: 10000
+  first_generation: 5000   # the selection pool: each pooled run's best genotype every stride-th generation from here
+  stride: 10
+  repeats: 25            # selection trials per member: the N-robot evolution trial set (>= 40 trials) this many times
+  seed: 1101

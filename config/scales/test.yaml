@@ -99,3 +99,12 @@ scalability:
   trials: 8     # per number of robots (the engine pads batches to 64 rows anyway)
   spacing: [25.0, 30.0]  # cm between ring neighbours, one uniform draw per trial (section 5's start distances)
   seed: 7007
+# The N-robot study's stage family at its smallest (numbers mean nothing here).
+swarm_evolution:
+  n_robots: [3]          # robot counts to evolve for, each into data/<scale>/swarm/n<N>/
+  runs: 2
+  generations: 4
+  first_generation: 2   # the selection pool: each pooled run's best genotype every stride-th generation from here
+  stride: 1
+  repeats: 1            # selection trials per member: the N-robot evolution trial set (>= 40 trials) this many times
+  seed: 1101

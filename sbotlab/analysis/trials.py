@@ -20,13 +20,14 @@ OFFSET_DEG = 1.0
 
 
 def load_chosen_genotype(path) -> tuple[np.ndarray, dict]:
-    """The selected controller in ``selection.nc``: (genotype (263,), info dict).
+    """The selected controller in ``selection.nc`` (or an N-robot study's ``swarm_selection.nc``): (genotype (263,),
+    info dict).
 
     ``info`` says where it came from: the file, the variable and the chosen
     run and generation.  Raises DatasetError naming the file when it is
     missing, unreadable, breaks its contract or holds no usable genotype.
     """
-    sel = contracts.load_selection(path)
+    sel = contracts.load_chosen(path)
     genotype = contracts.chosen_genotype(sel, f"dataset {path}")
     info = {"source": str(path), "variable": "chosen_genotype",
             "chosen_run": int(sel["chosen_run"].item()), "chosen_generation": int(sel["chosen_generation"].item())}

@@ -54,6 +54,8 @@ COMMANDS = {
                     "the real-robot test protocol (Table 1) on the selected controller"),
     "scalability": ("sbotlab.stages.scalability:scalability_arguments",
                     "the selected controller cloned onto N robots: do they still assemble, into one structure?"),
+    "swarm-select": ("sbotlab.stages.swarm_selection:swarm_select_arguments",
+                     "choose the controller evolved for N robots on N-robot trials (section 6's rule)"),
     "pool-roles": ("sbotlab.stages.sensitivity:pool_roles_arguments",
                    "role ratios of the top selection-pool members, and which are tied"),
     "run-findings": ("sbotlab.stages.findings:run_findings_arguments",

@@ -358,6 +358,7 @@ EVOLUTION = Contract(
                "first_generation_F100": var("run", "int32", "1"),
                "max_fitness": var("run", "float64", "1")},
     attrs={"runs": "str"},
+    optional_attrs={"n_robots": "int"},  # runs evolved for N > 2 robots (sbotlab evolve --n-robots): N
     finite=("best_fitness", "mean_fitness", "min_fitness", "best_genotype", "max_fitness"),
 )
 
@@ -396,6 +397,30 @@ SELECTION = Contract(
            "paper_scale_estimate_note": "str"},
     # written by `sbotlab reference selection` (chosen: reference): the record the controller was read from
     optional_attrs={"reference_record": "str"},
+)
+
+SWARM_SELECTION = Contract(
+    "swarm_selection", "swarm_selection.nc",
+    "the N-robot selection pool's results and the chosen controller (sbotlab swarm-select)",
+    coords={**_MEMBER_COORDS, "evolution_run": var("evolution_run", "int64"), "gene": var("gene", "int64")},
+    data_vars={"mean_fitness": var("member", "float64"),
+               "success_rate": var("member", "float64"),
+               "chosen_genotype": var("gene", "float64"),
+               "chosen_member": var("", "int64"),
+               "chosen_run": var("", "int64"),
+               "chosen_generation": var("", "int64"),
+               "chosen_mean_fitness": var("", "float64"),
+               "chosen_success_rate": var("", "float64"),
+               "fallback_used": var("", "bool"),
+               "reached_F100": var("evolution_run", "bool"),
+               "max_fitness": var("evolution_run", "float64"),
+               "pooled": var("evolution_run", "bool"),
+               "last_generation": var("", "int64"),
+               "last_mean_fitness": var("evolution_run", "float64"),
+               "last_success_rate": var("evolution_run", "float64")},
+    attrs={"n_robots": "int", "first_generation": "int", "stride": "int", "repeats": "int", "seed": "int",
+           "theta_n": "int", "noise_scale": "float", "n_trials": "int", "max_steps": "int", "max_collisions": "int",
+           "selection_rule": "str", "eval_seconds": "float", "machine": "str"},
 )
 
 POSTEVAL = Contract(
@@ -718,7 +743,7 @@ SCALABILITY = Contract(
 )
 
 CONTRACTS: dict[str, Contract] = {c.name: c for c in (
-    RUN, CHECKPOINT, EVOLUTION, SELECTION_CHUNK, RACE_SAMPLE, SELECTION, POSTEVAL, SNAPSHOTS, NOISE_SWEEP, NOISE_BREAKDOWN,
+    RUN, CHECKPOINT, EVOLUTION, SELECTION_CHUNK, RACE_SAMPLE, SELECTION, SWARM_SELECTION, POSTEVAL, SNAPSHOTS, NOISE_SWEEP, NOISE_BREAKDOWN,
     TRACES, PHASES, POOL_ROLES, RUN_FINDINGS, ROLE_MAP, VARIANTS_SUMMARY, ROBOT_TESTS, SCALABILITY,
 )}
 
@@ -735,6 +760,19 @@ def contract_for(path) -> Contract:
             return contract
     raise ContractError(f"no dataset contract for {path} (sbotlab.data.contracts.CONTRACTS: "
                         + ", ".join(c.path for c in CONTRACTS.values()) + ")")
+
+
+def load_chosen(path) -> xr.Dataset:
+    """A dataset holding a chosen controller: ``selection.nc`` (two robots) or ``swarm_selection.nc`` (evolved
+    for N robots), checked against its contract (a file of another name: as ``selection.nc``)."""
+    try:
+        contract = contract_for(path)
+    except ContractError:
+        contract = SELECTION
+    if contract is not SELECTION and contract is not SWARM_SELECTION:
+        raise ContractError(f"{path}: a chosen controller is read from {SELECTION.path} or {SWARM_SELECTION.path}, "
+                            f"not from a {contract.name} dataset")
+    return contract.load(path)
 
 
 def chosen_genotype(selection: xr.Dataset, source="selection dataset") -> np.ndarray:
@@ -763,6 +801,7 @@ load_evolution = EVOLUTION.load
 load_selection_chunk = SELECTION_CHUNK.load
 load_race_sample = RACE_SAMPLE.load
 load_selection = SELECTION.load
+load_swarm_selection = SWARM_SELECTION.load
 load_posteval = POSTEVAL.load
 load_snapshots = SNAPSHOTS.load
 load_noise_sweep = NOISE_SWEEP.load

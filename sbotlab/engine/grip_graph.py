@@ -49,3 +49,14 @@ def largest_structure(grips) -> np.ndarray:
     n = g.shape[-1]
     sizes = [np.bincount(structures(one), minlength=n).max() for one in flat]
     return np.asarray(sizes, np.int32).reshape(g.shape[:-2])
+
+
+def one_structure(grips) -> np.ndarray:
+    """Whether each trial's grip graph (..., N, N) joins all N robots into one structure (vectorised)."""
+    g = check(grips)
+    linked = g | np.swapaxes(g, -1, -2)
+    reached = np.zeros(g.shape[:-1], bool)
+    reached[..., 0] = True  # from robot 0 along grips, either way, N - 1 times
+    for _ in range(g.shape[-1] - 1):
+        reached = reached | np.any(linked & reached[..., :, None], axis=-2)
+    return reached.all(axis=-1)

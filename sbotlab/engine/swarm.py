@@ -89,7 +89,7 @@ import jax.numpy as jnp
 
 from sbotlab.data.paper import MAX_COLLISIONS, MAX_STEPS
 from sbotlab.data.seeds import is_seed
-from sbotlab.engine import ctrnn, evaluate, fitness, loop, sensors, world
+from sbotlab.engine import ctrnn, evaluate, fitness, grip_graph, loop, sensors, world
 from sbotlab.engine._xla import materialise
 from sbotlab.engine.orientations import combinations, n_duplets, theta
 from sbotlab.engine.params import NO_COLLISION_LIMIT
@@ -479,11 +479,21 @@ def mean_fitness(genotypes, seed: int, n_robots: int, stream=(), theta_n: int = 
     """Mean N-robot fitness (``fitness.swarm_trial_fitness``) of each genotype over ``evolution_starts``: the GA's
     fitness for evolving N robots.  Returns ((G,) float64, trial-steps simulated); for N = 2 on the same trials
     the fitness is section 5's."""
+    F, _, steps = evolution_outcomes(genotypes, seed, n_robots, stream, theta_n, world_overrides, noise_scale)
+    return F.mean(axis=1), steps
+
+
+def evolution_outcomes(genotypes, seed: int, n_robots: int, stream=(), theta_n: int = 4, world_overrides=None,
+                       noise_scale=1.0) -> tuple[np.ndarray, np.ndarray, int]:
+    """Every genotype on the trial set ``evolution_starts(seed, n_robots, stream, theta_n)`` under the evolution's
+    limits: ((G, T) fitness, (G, T) whether all N robots ended in one structure, trial-steps simulated)."""
     starts = evolution_starts(seed, n_robots, stream, theta_n)
     max_steps, max_collisions = evolution_limits(n_robots)
     r = run_population(genotypes, starts, max_steps, max_collisions, world_overrides, noise_scale)
-    F = fitness.swarm_trial_fitness(r.final_pos, r.n_collisions, r.grip_step >= 0, r.gs_steps, r.steps)
-    return F.mean(axis=1), int(r.steps.astype(np.int64).sum())
+    grips = r.grip_step >= 0
+    F = fitness.swarm_trial_fitness(r.final_pos, r.n_collisions, grips, r.gs_steps, r.steps)
+    one = grip_graph.one_structure(grips)
+    return F, one, int(r.steps.astype(np.int64).sum())
 
 
 def _count(name, value, least):

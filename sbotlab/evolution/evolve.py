@@ -404,6 +404,12 @@ class _Run:
     fitness: np.ndarray | None
 
 
+def _evolved_robots(run: xr.Dataset) -> int:
+    """The robot count a run dataset was evolved for (its record names one only when it is not 2)."""
+    text = str(run.attrs.get("evolution_config", ""))
+    return int(json.loads(text).get("n_robots", 2)) if text.lstrip().startswith("{") else 2
+
+
 def combine(run_paths, out, workflow_config=None) -> Path:
     """Stack per-run datasets into one dataset with a ``run`` dimension (coordinate = seed)."""
     runs = [contracts.load_run(p) for p in run_paths]
@@ -414,6 +420,9 @@ def combine(run_paths, out, workflow_config=None) -> Path:
     lengths = {r.sizes["generation"] for r in runs}
     if len(lengths) != 1:
         raise io.DatasetError(f"runs differ in length: {sorted(lengths)} generations")
+    robots = sorted({_evolved_robots(r) for r in runs})
+    if len(robots) != 1:
+        raise io.DatasetError(f"runs were evolved for different numbers of robots: {robots}")
     keep = ["best_fitness", "mean_fitness", "min_fitness", "best_genotype", "trial_steps"]
     ds = xr.concat([r[keep] for r in runs], dim=xr.DataArray(seeds, dims="run", name="run"))
     best = ds.best_fitness
@@ -424,8 +433,8 @@ def combine(run_paths, out, workflow_config=None) -> Path:
     ds["max_fitness"] = best.max("generation").assign_attrs(units="1", long_name="highest best fitness of the run")
     ds["run"].attrs["long_name"] = "evolutionary run (its seed)"
     ds.attrs = {}
-    return io.write_dataset(ds, out, config=workflow_config or {}, extra_attrs={"runs": json.dumps(seeds)},
-                            contract=contracts.EVOLUTION)
+    extra = {"runs": json.dumps(seeds), **({"n_robots": robots[0]} if robots[0] != 2 else {})}  # two robots: as before
+    return io.write_dataset(ds, out, config=workflow_config or {}, extra_attrs=extra, contract=contracts.EVOLUTION)
 
 
 # ---------------------------------------------------------------- CLI

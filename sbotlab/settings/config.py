@@ -133,6 +133,12 @@ def check(config: dict) -> dict:
     spacing = config.get("scalability", {}).get("spacing")
     if isinstance(spacing, list) and len(spacing) == 2 and spacing[0] > spacing[1]:
         problems.append(f"scalability.spacing must be [low, high] with low <= high, got {spacing}")
+    sw = config.get("swarm_evolution", {})
+    if {"first_generation", "generations"} <= sw.keys() and sw["first_generation"] >= sw["generations"]:
+        problems.append(
+            f"swarm_evolution.first_generation ({sw['first_generation']}) must be below swarm_evolution.generations "
+            f"({sw['generations']}): the N-robot selection pool would be empty"
+        )
     if problems:
         raise ConfigError("invalid config: " + "; ".join(problems))
     return config

@@ -294,6 +294,23 @@ class ScalabilityConfig(_Stage):
     seed: int = knob("seed of the trials' starts and noise")
 
 @dataclass(frozen=True)
+class SwarmEvolutionConfig(_Stage):
+    """Section ``swarm_evolution``: the controller evolved for N robots, selected and tested as the cloned one is.
+
+    The GA's other settings (population, mutation, Theta_n, noise, checkpoints) are section ``evolution``'s.
+    """
+
+    SECTION: ClassVar[str] = "swarm_evolution"
+    n_robots: tuple[int, ...] = knob("robot counts to evolve for, e.g. 3 4 (none: no study)")
+    runs: int = knob("evolutionary runs per robot count")
+    generations: int = knob("generations per run")
+    first_generation: int = knob("first generation of the selection pool")
+    stride: int = knob("every stride-th generation's best genotype is in the pool")
+    repeats: int = knob("selection trials: the N-robot evolution trial set this many times")
+    seed: int = knob("seed of the selection trials")
+
+
+@dataclass(frozen=True)
 class Variant:
     """One reconstruction variant: its name, description and overrides of the other sections."""
 

@@ -41,6 +41,7 @@ import time
 import numpy as np
 import xarray as xr
 
+from sbotlab.analysis.pool import EVOLUTION_VARS, check_evolution, pool_generations, pool_members, pooled_runs  # noqa: F401
 from sbotlab.analysis.trials import theta_trials
 from sbotlab.data import contracts, paper
 from sbotlab.data.io import DatasetError, write_dataset
@@ -48,7 +49,6 @@ from sbotlab.settings.arguments import UsageError, check_positive, load_workflow
 from sbotlab.tools import machine
 from sbotlab.tools.estimate import paper_selection_core_hours
 
-EVOLUTION_VARS = ("best_genotype", "best_fitness", "reached_F100", "max_fitness")
 CHUNK_VARS = ("mean_fitness", "success_rate", "duplet_mean_fitness", "duplet_success_rate")
 # Trial-set settings that every chunk of one selection must share.
 SETTINGS = ("first_generation", "stride", "theta_n", "trials_per_duplet", "seed", "noise_scale", "max_collisions", "chunks",
@@ -58,78 +58,8 @@ ROWS_PER_CALL = 16_384  # genotype x trial rows per evaluate() call (bounds memo
 
 
 # ------------------------------------------------------------------ pool
-
-
-def check_evolution(evo: xr.Dataset, path="evolution dataset") -> xr.Dataset:
-    """Raise DatasetError unless ``evo`` has the evolution.nc layout."""
-    missing = [v for v in EVOLUTION_VARS if v not in evo.variables]
-    if missing:
-        raise DatasetError(f"dataset {path} lacks required variables: {', '.join(missing)}")
-    dims = evo["best_genotype"].dims
-    if dims != ("run", "generation", "gene"):
-        raise DatasetError(f"dataset {path}: best_genotype has dims {dims}, expected ('run', 'generation', 'gene')")
-    if evo.sizes["run"] == 0 or evo.sizes["generation"] == 0:
-        raise DatasetError(f"dataset {path} holds no runs or no generations")
-    return evo
-
-
-def pooled_runs(evo: xr.Dataset, atol: float = 1e-9):
-    """(run seeds to take the pool from, fallback_used).
-
-    The runs that reached F = 100; if none did, every run whose best fitness
-    ``max_fitness`` is within ``atol`` of the highest over all runs.
-    """
-    runs = evo["run"].values
-    reached = np.asarray(evo["reached_F100"].values, dtype=bool)
-    if reached.any():
-        return runs[reached], False
-    best = np.asarray(evo["max_fitness"].values, dtype=np.float64)
-    if not np.any(np.isfinite(best)):
-        raise DatasetError("evolution dataset: no run has a finite max_fitness")
-    top = best >= np.nanmax(best) - atol
-    return runs[top], True
-
-
-def pool_generations(generations, first_generation: int, stride: int) -> np.ndarray:
-    """Generations first_generation, first_generation + stride, ... present in ``generations``."""
-    if int(stride) != stride or stride < 1:
-        raise ValueError(f"stride must be a positive integer, got {stride!r}")
-    if int(first_generation) != first_generation or first_generation < 0:
-        raise ValueError(f"first_generation must be a non-negative integer, got {first_generation!r}")
-    g = np.asarray(generations, dtype=np.int64)
-    keep = (g >= first_generation) & ((g - first_generation) % int(stride) == 0)
-    if not keep.any():
-        raise DatasetError(
-            f"no generation >= first_generation {first_generation} in the evolution dataset "
-            f"(its generations run {g.min()}..{g.max()})"
-        )
-    return g[keep]
-
-
-def pool_members(evo: xr.Dataset, first_generation: int, stride: int) -> xr.Dataset:
-    """The selection pool: one entry per (run, generation), in run-then-generation order.
-
-    Returns a Dataset with dim ``member`` (coords member, run, generation) and
-    ``genotype`` (member, gene), plus attrs fallback_used (0/1) and pooled_runs.
-    """
-    check_evolution(evo)
-    runs, fallback = pooled_runs(evo)
-    gens = pool_generations(evo["generation"].values, first_generation, stride)
-    run_col = np.repeat(runs, len(gens))
-    gen_col = np.tile(gens, len(runs))
-    # Outer (orthogonal) selection reads only the pooled rows from a lazily opened file.
-    block = evo["best_genotype"].sel(run=runs, generation=gens).transpose("run", "generation", "gene")
-    genotypes = np.asarray(block.values, np.float64).reshape(len(run_col), -1)
-    out = xr.Dataset(
-        {"genotype": (("member", "gene"), genotypes)},
-        coords={
-            "member": ("member", np.arange(len(run_col))),
-            "run": ("member", run_col.astype(np.int64)),
-            "generation": ("member", gen_col.astype(np.int64)),
-        },
-        attrs={"fallback_used": int(fallback), "pooled_runs": np.asarray(runs, dtype=np.int64)},
-    )
-    return out
+# The pool's rule (runs that reached F = 100, else the fallback; every stride-th generation) is
+# sbotlab.analysis.pool's, shared with the N-robot selection.
 
 
 def chunk_index(n_members: int, chunks: int, k: int) -> np.ndarray:

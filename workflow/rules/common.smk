@@ -140,6 +140,19 @@ def evolve_runs_resources(cfg):
     return {"runtime": job_runtime_minutes("evolve_runs", cfg), "mem_mb": 2000}
 
 
+def swarm_config(cfg, n):
+    """The resolved config of the N-robot study's robot count ``n``: section evolution with swarm_evolution's runs
+    and generations, and swarm_evolution naming this ``n`` alone."""
+    sw = cfg["swarm_evolution"]
+    return {**cfg, "evolution": {**cfg["evolution"], "runs": sw["runs"], "generations": sw["generations"]},
+            "swarm_evolution": {**sw, "n_robots": [int(n)]}}
+
+
+def swarm_checkpoint_tag(cfg, n):
+    """An N-robot run's checkpoint tag: its evolution settings and its robot count."""
+    return checkpoint_tag({**cfg["evolution"], "n_robots": int(n)})
+
+
 def validate_variant(cfg):
     """Check a variant's resolved config against the workflow schema."""
     validate_config(cfg)

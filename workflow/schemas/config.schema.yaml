@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: sbotlab workflow configuration (a scale file merged with config/config.yaml)
 type: object
 additionalProperties: false
-required: [scale, evolution, selection, race_sample, posteval, noise, phases, snapshots, pool_roles, run_findings, role_map, robot_tests, scalability]
+required: [scale, evolution, selection, race_sample, posteval, noise, phases, snapshots, pool_roles, run_findings, role_map, robot_tests, scalability, swarm_evolution]
 $defs:
   seed: {type: integer, minimum: 0, maximum: 4294967295}
   theta_n: {type: integer, minimum: 1, maximum: 360}
@@ -216,6 +216,22 @@ properties:
         maxItems: 2
         items: {type: number, minimum: 12}
         description: "[low, high] cm between ring neighbours' centres (uniform, one draw per trial); above a turret's diameter"
+      seed: {$ref: "#/$defs/seed"}
+  swarm_evolution:
+    type: object
+    additionalProperties: false
+    required: [n_robots, runs, generations, first_generation, stride, repeats, seed]
+    properties:
+      n_robots:
+        type: array
+        uniqueItems: true
+        items: {type: integer, minimum: 3, maximum: 6}
+        description: "robot counts to evolve the controller for (each into data/<scale>/swarm/n<N>/); [] runs no study"
+      runs: {$ref: "#/$defs/count", description: "evolutionary runs per robot count (seeds 1..runs)"}
+      generations: {$ref: "#/$defs/count", description: "generations per run (the rest of the GA is section evolution's)"}
+      first_generation: {type: integer, minimum: 0, description: "the selection pool starts at this generation"}
+      stride: {$ref: "#/$defs/count", description: "every stride-th generation's best genotype is in the pool"}
+      repeats: {$ref: "#/$defs/count", description: "selection trials: the N-robot evolution trial set this many times"}
       seed: {$ref: "#/$defs/seed"}
   variants:
     type: object

@@ -1,0 +1,126 @@
+# Stage 'swarm': the controller evolved for N robots (chapter "Evolved for N robots").  For each N of
+# config swarm_evolution.n_robots, into data/<scale>/swarm/n<N>/: evolution (`sbotlab evolve
+# --n-robots N`, section evolution's GA with swarm_evolution's runs and generations), selection on
+# N-robot trials (`sbotlab swarm-select`), then the scalability stage's test of the chosen
+# controller, as for the cloned two-robot one, and its animated example.  Each N has its own
+# resolved config (data/<scale>/swarm/n<N>/config.json), embedded in its datasets.
+SWARM = config["swarm_evolution"]
+SWARM_N = [int(n) for n in SWARM["n_robots"]]
+SDATA = f"{DATA}/swarm/n{{n}}"
+SLOGS = f"{LOGS}/swarm/n{{n}}"
+SBENCH = f"{BENCH}/swarm/n{{n}}"
+SWARM_CONFIGS = {n: swarm_config(config, n) for n in SWARM_N}
+SWARM_FIGURES = ["sbotlab-scalability-structure"]  # the animated example of the evolved controller
+for _n, _cfg in SWARM_CONFIGS.items():
+    PROVENANCE_FILES[f"{DATA}/swarm/n{_n}/config.json"] = json.dumps(_cfg, indent=2, sort_keys=True)
+
+
+wildcard_constraints:
+    n="|".join(map(str, SWARM_N)) if SWARM_N else "(?!)",
+
+
+def swarm_cfg(wc):
+    return SWARM_CONFIGS[int(wc.n)]
+
+
+def swarm_config_json(wc):
+    return f"{DATA}/swarm/n{wc.n}/config.json"
+
+
+rule swarm_evolve:
+    output:
+        f"{SDATA}/runs/run{{seed}}.nc",
+    log:
+        f"{SLOGS}/evolve/run{{seed}}.log",
+    benchmark:
+        f"{SBENCH}/evolve/run{{seed}}.tsv"
+    params:
+        sbotlab=SBOTLAB,
+        config_json=swarm_config_json,
+        settings=lambda wc: run_settings(swarm_cfg(wc)["evolution"]),
+        checkpoint=lambda wc: f"{DATA}/swarm/n{wc.n}/checkpoints/run{wc.seed}-{swarm_checkpoint_tag(swarm_cfg(wc), wc.n)}.nc",
+    wildcard_constraints:
+        seed=r"\d+",
+    threads: 1
+    conda:
+        conda_env
+    resources:
+        runtime=lambda wc: job_runtime_minutes("swarm_evolve", swarm_cfg(wc)),
+        mem_mb=2000,
+    shell:
+        "{params.sbotlab} evolve --n-robots {wildcards.n} --seed {wildcards.seed} --out {output} "
+        "--checkpoint {params.checkpoint} --no-progress --workflow-config {params.config_json} > {log} 2>&1"
+
+
+use rule evolution_combined as swarm_evolution_combined with:
+    input:
+        lambda wc: [f"{DATA}/swarm/n{wc.n}/runs/run{s}.nc" for s in range(1, int(SWARM["runs"]) + 1)],
+    output:
+        f"{SDATA}/evolution.nc",
+    log:
+        f"{SLOGS}/evolution_combined.log",
+    benchmark:
+        f"{SBENCH}/evolution_combined.tsv"
+    params:
+        sbotlab=SBOTLAB,
+        config_json=swarm_config_json,
+
+
+rule swarm_select:
+    input:
+        evolution=f"{SDATA}/evolution.nc",
+    output:
+        f"{SDATA}/swarm_selection.nc",
+    log:
+        f"{SLOGS}/swarm_select.log",
+    benchmark:
+        f"{SBENCH}/swarm_select.tsv"
+    params:
+        sbotlab=SBOTLAB,
+        config_json=swarm_config_json,
+        settings=lambda wc: settings(swarm_evolution=SWARM, evolution={k: swarm_cfg(wc)["evolution"][k] for k in ("theta_n", "noise_scale")}),
+    threads: 1
+    conda:
+        conda_env
+    resources:
+        runtime=lambda wc: job_runtime_minutes("swarm_select", swarm_cfg(wc)),
+        mem_mb=3000,
+    shell:
+        "{params.sbotlab} swarm-select --evolution {input.evolution} --out {output} "
+        "--workflow-config {params.config_json} > {log} 2>&1"
+
+
+use rule scalability as swarm_scalability with:
+    input:
+        selection=f"{SDATA}/swarm_selection.nc",
+    output:
+        f"{SDATA}/scalability.nc",
+    log:
+        f"{SLOGS}/scalability.log",
+    benchmark:
+        f"{SBENCH}/scalability.tsv"
+    params:
+        sbotlab=SBOTLAB,
+        config_json=swarm_config_json,
+        settings=settings(scalability=SCALABILITY, robot_tests={"time_cap": config["robot_tests"]["time_cap"]}),
+
+
+# The animated trials of the evolved controller, drawn as the cloned controller's are (rule animation).
+use rule animation as swarm_animation with:
+    input:
+        f"{SDATA}/scalability.nc",
+    output:
+        f"{FIGURES}/swarm/n{{n}}/{{figure}}.gif",
+    log:
+        f"{LOGS}/figures/swarm/n{{n}}/{{figure}}.log",
+    benchmark:
+        f"{BENCH}/figures/swarm/n{{n}}/{{figure}}.tsv"
+    params:
+        sbotlab=SBOTLAB,
+        config_json=swarm_config_json,
+    wildcard_constraints:
+        figure="|".join(SWARM_FIGURES),
+
+
+ALL_TARGETS += [f"{DATA}/swarm/n{n}/scalability.nc" for n in SWARM_N]
+ALL_TARGETS += [f"{FIGURES}/swarm/n{n}/{figure}.gif" for n in SWARM_N for figure in SWARM_FIGURES]
