@@ -18,5 +18,7 @@ chapters:
   - file: dynamics
   - file: robot_tests
   - file: scalability
+    sections:
+      - file: swarm
   - file: performance
   - file: extending

@@ -331,6 +331,9 @@ _UPSTREAM = {prefix + rule for prefix in ("", "variant_") for rule in ("evolve",
     ("scalability={seed: 7008}", {"scalability"}, {"posteval", "snapshots", "noise_sweep", "traces", "robot_tests"}),
     # the trial's time cap is the robot-test protocol's: both stages read it
     ("robot_tests={time_cap: 2999}", {"robot_tests", "scalability"}, {"posteval", "snapshots", "traces"}),
+    # the N-robot study's selection seed: its selection and what is made from it, not its evolution
+    ("swarm_evolution={seed: 1102}", {"swarm_select", "swarm_scalability"},
+     {"swarm_evolve", "swarm_evolution_combined", "scalability", "posteval"}),
 ])
 def test_a_changed_setting_reruns_the_stages_that_read_it_and_no_others(e2e_root, tmp_path, override, reruns,
                                                                        untouched):

@@ -9,7 +9,11 @@ A notebook's front matter may list the datasets it reads, relative to
 
 ``workflow/rules/book.smk`` turns that list into the inputs of the
 notebook's job, so a changed dataset re-executes exactly the chapters that
-read it.  This module imports no JAX, so parsing the DAG stays fast.
+read it.  A chapter on the N-robot study lists its datasets and figures under
+``swarm_datasets`` and ``swarm_figures``, relative to ``data/<scale>/swarm/n<N>/``
+and ``figures/<scale>/swarm/n<N>/``: they are inputs once for every robot count
+the build evolves for (none when it runs no study).  This module imports no
+JAX, so parsing the DAG stays fast.
 """
 from __future__ import annotations
 
@@ -65,11 +69,20 @@ def notebook_figures(path) -> list[str]:
     return _declared(path, "figures")
 
 
-def notebook_inputs(source, data_dir, figures_dir) -> list[str]:
-    """The files a notebook's job needs: its declared datasets and figures, as workflow paths."""
+def swarm_dir(n_robots: int) -> str:
+    """Where the N-robot study's outputs for ``n_robots`` go, relative to data/<scale>/ and figures/<scale>/."""
+    return f"swarm/n{int(n_robots)}"
+
+
+def notebook_inputs(source, data_dir, figures_dir, swarm_n=()) -> list[str]:
+    """The files a notebook's job needs: its declared datasets and figures, as workflow paths; the N-robot
+    study's once per robot count of ``swarm_n``."""
+    per_n = [(d, name) for n in swarm_n for d, name in
+             [(f"{data_dir}/{swarm_dir(n)}", x) for x in _declared(source, "swarm_datasets")]
+             + [(f"{figures_dir}/{swarm_dir(n)}", x) for x in _declared(source, "swarm_figures")]]
     return [f"{data_dir}/{name}" for name in notebook_datasets(source)] + [
         f"{figures_dir}/{name}" for name in notebook_figures(source)
-    ]
+    ] + [f"{d}/{name}" for d, name in per_n]
 
 
 def toc_files(toc_path) -> list[str]:

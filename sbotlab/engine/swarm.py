@@ -87,12 +87,11 @@ import numpy as np
 import jax
 import jax.numpy as jnp
 
-from sbotlab.data.paper import MAX_COLLISIONS, MAX_STEPS
 from sbotlab.data.seeds import is_seed
 from sbotlab.engine import ctrnn, evaluate, fitness, grip_graph, loop, sensors, world
 from sbotlab.engine._xla import materialise
-from sbotlab.engine.orientations import combinations, n_duplets, theta
-from sbotlab.engine.params import NO_COLLISION_LIMIT
+from sbotlab.engine.orientations import combinations, theta
+from sbotlab.engine.params import EVOLUTION_TRIALS, NO_COLLISION_LIMIT, evolution_limits, evolution_trials  # noqa: F401
 from sbotlab.engine.rows import TRAJECTORY_ROWS_PER_CALL as ROWS_PER_CALL
 from sbotlab.engine.rows import padded_rows
 
@@ -429,7 +428,6 @@ def _ring_positions(u, n_robots: int, lo: float, hi: float) -> np.ndarray:
 
 
 
-EVOLUTION_TRIALS = 40  # section 5's trials per genotype: the least an N-robot evolution's trial set holds
 
 
 @partial(jax.jit, static_argnums=(2,))
@@ -440,14 +438,6 @@ def _evolution_draws(base, index, n_robots: int):
                 jax.random.key_data(sim))
 
     return jax.vmap(one)(index)
-
-
-def evolution_trials(n_robots: int, theta_n: int = 4) -> tuple[int, int]:
-    """(orientation combinations, repeats) of an N-robot evolution's trial set: every combination with repetition
-    of Theta_n for N robots (eq. 3), each repeated until the set holds at least EVOLUTION_TRIALS trials
-    (two robots, Theta_4: the paper's 10 duplets x 4)."""
-    combos = n_duplets(theta_n, _count("n_robots", n_robots, 2))
-    return combos, -(-EVOLUTION_TRIALS // combos)
 
 
 def evolution_starts(seed: int, n_robots: int, stream=(), theta_n: int = 4, spacing=SPACING_RANGE) -> Starts:
@@ -465,13 +455,6 @@ def evolution_starts(seed: int, n_robots: int, stream=(), theta_n: int = 4, spac
     combo = combinations(theta_n, n_robots)[np.repeat(np.arange(combos), repeats)]
     alpha = np.take_along_axis(combo, order, axis=1)
     return Starts(pos=_ring_positions(u, n_robots, lo, hi), alpha=alpha.astype(np.float32), keys=keys.astype(np.uint32))
-
-
-def evolution_limits(n_robots: int) -> tuple[int, int]:
-    """(max_steps, max_collisions) of an N-robot evolution trial: section 5's 250 steps and 20 collisions per
-    spanning pair, times N - 1 (the grips one structure of N robots needs)."""
-    pairs = _count("n_robots", n_robots, 2) - 1
-    return MAX_STEPS * pairs, MAX_COLLISIONS * pairs
 
 
 def mean_fitness(genotypes, seed: int, n_robots: int, stream=(), theta_n: int = 4, world_overrides=None,

@@ -429,3 +429,99 @@ def run(args):
               f"largest {r['largest']:.2f}, alone {r['n_alone']:.2f}, collisions {r['n_collisions']:.0f}")
     print(f"wrote {out}")
     return 0
+
+
+# ---------------------------------------------------------------- an evolved controller beside the cloned one
+
+ROLES = ("grips only", "grips and is gripped", "gripped only", "alone")
+
+
+def robot_roles(ds: xr.Dataset, n_robots: int) -> dict:
+    """Who grips whom in the trials of ``n_robots`` robots that formed one structure.
+
+    Returns {"trials": how many, "roles": {role: robots}, "mean_abs_alpha": {role: mean |start orientation| in
+    degrees}, "common_grippee": trials in which one robot is gripped by all others}.  A robot's role is read from
+    its grips: it grips another, is gripped, both, or neither (``ROLES``).
+    """
+    ns = [int(n) for n in ds.n_robots.values]
+    out = {"trials": 0, "roles": dict.fromkeys(ROLES, 0), "mean_abs_alpha": dict.fromkeys(ROLES, float("nan")),
+           "common_grippee": 0}
+    if int(n_robots) not in ns:
+        return out
+    i, n = ns.index(int(n_robots)), int(n_robots)
+    one = ds.one_structure.values[i]
+    g = ds.grip_step.values[i, one][:, :n, :n] >= 0
+    alpha = np.abs(ds.start_alpha.values[i, one][:, :n].astype(np.float64))
+    grips, gripped = g.any(axis=2), g.any(axis=1)
+    role = np.select([grips & ~gripped, grips & gripped, ~grips & gripped], ROLES[:3], ROLES[3])
+    out["trials"] = int(one.sum())
+    for r in ROLES:
+        out["roles"][r] = int((role == r).sum())
+        if out["roles"][r]:
+            out["mean_abs_alpha"][r] = float(alpha[role == r].mean())
+    out["common_grippee"] = int((g.sum(axis=1) == n - 1).any(axis=1).sum()) if n > 2 else 0
+    return out
+
+
+def assembly_time(ds: xr.Dataset, n_robots: int) -> tuple[float, float, float]:
+    """Median time (s) until all ``n_robots`` robots formed one structure, over the trials that did, with its
+    bootstrap 95 % interval (NaN without such a trial); a trial ends when its structure is complete."""
+    ns = [int(n) for n in ds.n_robots.values]
+    i = ns.index(int(n_robots))
+    one = ds.one_structure.values[i]
+    return median_ci(np.where(one, ds.steps.values[i] * float(ds.attrs["dt_s"]), np.nan))
+
+
+def compared(evolved: xr.Dataset, cloned: xr.Dataset) -> list[dict]:
+    """Per number of robots tested with both controllers: each one's ``summary`` row and assembly time."""
+    rows_e = {r["n_robots"]: r for r in summary(evolved)}
+    rows_c = {r["n_robots"]: r for r in summary(cloned)}
+    out = []
+    for n in sorted(set(rows_e) & set(rows_c)):
+        out.append({"n_robots": n, "evolved": {**rows_e[n], "assembly": assembly_time(evolved, n)},
+                    "cloned": {**rows_c[n], "assembly": assembly_time(cloned, n)}})
+    return out
+
+
+def _versus(e: dict, c: dict) -> str:
+    """'higher', 'lower' or 'not distinguishable': the two one-structure shares' Wilson intervals apart or not."""
+    if e["one_structure_low"] > c["one_structure_high"]:
+        return "higher"
+    if e["one_structure_high"] < c["one_structure_low"]:
+        return "lower"
+    return "not distinguishable"
+
+
+def evolved_verdict(evolved: xr.Dataset, cloned: xr.Dataset, evolved_for: int, run_success) -> str:
+    """A plain answer, from the data, to "does the method scale when evolution sees more robots?".
+
+    ``run_success``: each run's last best genotype's one-structure share on the selection trials: one chosen
+    controller is one draw of evolution, so the answer says how many runs got there.  "Most" runs: a share
+    above one half.
+    """
+    rows = {r["n_robots"]: r for r in compared(evolved, cloned)}
+    n = int(evolved_for)
+    runs = np.asarray(run_success, np.float64)
+    good = int((runs > 0.5).sum())
+    if n not in rows:
+        return f"The evolved controller was not tested with {n} robots, so this build cannot answer."
+    e, c = rows[n]["evolved"], rows[n]["cloned"]
+    side = _versus(e, c)
+    head = {"higher": f"Yes, with {n} robots evolution finds a controller that joins them into one structure more "
+                      f"often than the cloned two-robot controller does",
+            "lower": f"No: with {n} robots the controller evolved for them joins them into one structure less often "
+                     f"than the cloned two-robot controller",
+            "not distinguishable": f"Not shown: with {n} robots the evolved and the cloned controller cannot be told "
+                                   f"apart at this build's size"}[side]
+    text = (f"{head} ({percent(e['one_structure_rate'])} [{percent(e['one_structure_low'])}-"
+            f"{percent(e['one_structure_high'])}] against {percent(c['one_structure_rate'])} "
+            f"[{percent(c['one_structure_low'])}-{percent(c['one_structure_high'])}] of {e['trials']} trials). ")
+    text += (f"The chosen controller is one draw of evolution: {good} of {len(runs)} runs ended with a best "
+             f"controller that joins all {n} robots in more than half of the selection trials.")
+    others = [m for m in sorted(rows) if m != n]
+    if others:
+        parts = [f"{m} robots: {percent(rows[m]['evolved']['one_structure_rate'])} against "
+                 f"{percent(rows[m]['cloned']['one_structure_rate'])} ({_versus(rows[m]['evolved'], rows[m]['cloned'])})"
+                 for m in others]
+        text += " At the other group sizes, evolved against cloned: " + "; ".join(parts) + "."
+    return text

@@ -33,6 +33,7 @@ import numpy as np
 import xarray as xr
 
 from sbotlab.analysis.pool import check_evolution, pool_members
+from sbotlab.analysis.statistics import wilson
 from sbotlab.data import contracts
 from sbotlab.data.io import DatasetError, write_dataset
 from sbotlab.settings.arguments import UsageError, writable_output
@@ -156,3 +157,18 @@ def _run(args):
           + ", ".join(f"run {int(r)} {s:.0%}" for r, s in zip(ds.evolution_run.values, ds.last_success_rate.values)))
     print(f"wrote {out}")
     return 0
+
+
+def run_rows(sel: xr.Dataset) -> list[dict]:
+    """Per evolutionary run: its best fitness during evolution, whether it was pooled, and its last best genotype's
+    mean fitness and one-structure share on the selection trials, with the share's Wilson 95 % interval."""
+    n = int(sel.attrs["n_trials"])
+    rows = []
+    for i, run in enumerate(sel.evolution_run.values):
+        share = float(sel.last_success_rate.values[i])
+        lo, hi = wilson(int(round(share * n)), n)
+        rows.append({"run": int(run), "max_fitness": float(sel.max_fitness.values[i]),
+                     "reached_F100": bool(sel.reached_F100.values[i]), "pooled": bool(sel.pooled.values[i]),
+                     "last_mean_fitness": float(sel.last_mean_fitness.values[i]), "last_success": share,
+                     "last_success_low": lo, "last_success_high": hi})
+    return rows

@@ -80,7 +80,7 @@ chapter.show_figure(fig, "a sample figure")
 # A variant's rule (variant_<rule>) is costed as <rule>.
 ENGINE_RULES = ("evolve", "evolve_runs", "select_chunk", "race_sample", "posteval", "noise_sweep", "noise_breakdown", "phases",
                 "traces", "snapshots", "pool_roles", "run_findings", "role_map", "robot_tests", "scalability",
-                "book_engine_speed")
+                "swarm_evolve", "swarm_select", "book_engine_speed")
 # A recorded trial (every step's state kept) costs about this many evaluated ones.
 RECORDED_TRIAL_COST = 10
 # Rules whose trials all run to the robot-test protocol's time cap (frozen once they end).
@@ -92,10 +92,18 @@ LOCAL_RULES = ("all", "workflow_config")
 VARIANT_PREFIX = "variant_"
 
 
+# The N-robot study's rules that reuse a stage's rule as they are (workflow/rules/swarm.smk).
+SWARM_REUSED = {"swarm_evolution_combined": "evolution_combined", "swarm_scalability": "scalability",
+                "swarm_animation": "animation"}
+
+
 def base_rule(rule: str) -> str:
-    """The rule a variant's rule reuses (variant_evolve -> evolve, variant_evolve_runs_<name> -> evolve_runs)."""
+    """The rule a variant's or the N-robot study's rule reuses (variant_evolve -> evolve,
+    variant_evolve_runs_<name> -> evolve_runs, swarm_scalability -> scalability)."""
     if rule.startswith(VARIANT_PREFIX + "evolve_runs_"):
         return "evolve_runs"
+    if rule in SWARM_REUSED:
+        return SWARM_REUSED[rule]
     return rule[len(VARIANT_PREFIX):] if rule.startswith(VARIANT_PREFIX) else rule
 
 
@@ -123,6 +131,20 @@ def chunk_runtime_minutes(config: dict, pooled_runs: int | None = None) -> int:
 def paper_selection_core_hours(seconds_per_trial: float) -> float:
     """Core-hours of the paper's exhaustive selection (its pool on its trial set) at ``seconds_per_trial``."""
     return seconds_per_trial * paper.POOL_SIZE * paper.value(paper.SELECTION, "trials") / 3600.0
+
+
+def robot_cost(n_robots) -> float:
+    """Two-robot trials' worth of one N-robot trial of the same length: every pair is sensed and collided."""
+    return (int(n_robots) / 2) ** 2
+
+
+def swarm_trials(n_robots: int, evolution: dict) -> float:
+    """One genotype's N-robot evolution trial set (sbotlab.engine.params.evolution_trials) in two-robot trials of
+    the evolution's length: robot_cost(N) each, and (N - 1) times section 5's step limit."""
+    from sbotlab.engine.params import evolution_limits, evolution_trials
+
+    combos, repeats = evolution_trials(n_robots, int(evolution["theta_n"]))
+    return combos * repeats * robot_cost(n_robots) * evolution_limits(n_robots)[0] / paper.MAX_STEPS
 
 
 def job_trials(rule: str, config: dict, pooled_runs: int, racing_fraction: float) -> float:
@@ -171,9 +193,20 @@ def job_trials(rule: str, config: dict, pooled_runs: int, racing_fraction: float
         rt = config["robot_tests"]
         rows = computed_rows(_pairs(paper.ROBOT_TEST_THETA_N) * int(rt["trials_per_duplet"]))
         return (len(rt["conditions"]) + len(rt["sweep"]["strengths"])) * rows
-    if rule == "scalability":  # N robots cost about (N / 2)^2 two-robot trials: every pair is sensed and collided
+    if rule == "scalability":  # N robots cost about robot_cost(N) two-robot trials
         sc = config["scalability"]
-        return int(sc["trials"]) * sum((int(n) / 2) ** 2 for n in sc["n_robots"])
+        return int(sc["trials"]) * sum(robot_cost(n) for n in sc["n_robots"])
+    if rule in ("swarm_evolve", "swarm_select"):  # per job of one robot count, the mean over the study's counts
+        sw = config["swarm_evolution"]
+        ns = [int(n) for n in sw["n_robots"]]
+        if not ns:
+            return 0.0
+        if rule == "swarm_evolve":  # one run: each generation's population on the N-robot trial set
+            per_n = [int(sw["generations"]) * int(ev["population"]) * swarm_trials(n, ev) for n in ns]
+        else:  # the pool (every run, as job_runtime_minutes assumes) and each run's last best, repeated trial sets
+            members = int(sw["runs"]) * (-(-(int(sw["generations"]) - int(sw["first_generation"])) // int(sw["stride"])) + 1)
+            per_n = [members * int(sw["repeats"]) * swarm_trials(n, ev) for n in ns]
+        return sum(per_n) / len(per_n)
     return 0.0  # recording a handful of trials: start-up and compilation dominate
 
 
@@ -458,11 +491,16 @@ def _hours(s: float) -> str:
 
 
 def estimate(scale: str, cores: int = 2, pooled_runs: int | None = None, racing_from=None, root=".",
-             overrides: dict | None = None, measured_from=None) -> dict:
+             overrides: dict | None = None, measured_from=None, configfile=None) -> dict:
+    """The projected cost of a build at ``scale``; ``configfile`` adds a config file on top, as
+    ``snakemake --configfile`` does (config/swarm.yaml: the N-robot study)."""
+    import yaml
+
     from sbotlab.settings import config as cfg
     from sbotlab.tools.machine import cpu_model
 
-    config = cfg.workflow_config(root, {**(overrides or {}), "scale": scale})
+    extra = yaml.safe_load(Path(configfile).read_text()) or {} if configfile is not None else {}
+    config = cfg.workflow_config(root, cfg.merge(cfg.merge(extra, overrides or {}), {"scale": scale}))
     if pooled_runs is None:
         pooled_runs = default_pooled_runs(config)
     fraction, source = 1.0, "no raced selection dataset given: racing costed as exhaustive (an upper bound)"
@@ -477,7 +515,7 @@ def estimate(scale: str, cores: int = 2, pooled_runs: int | None = None, racing_
                       + ", ".join(f"{k} {v:.0f} steps" for k, v in unit["measured_lengths"].items())
                       if unit["measured_lengths"] else
                       "trial lengths of random genotypes throughout (longer than evolved controllers': errs long)")
-    jobs = snakemake_jobs(scale, root)
+    jobs = snakemake_jobs(scale, root, extra=("--configfile", str(Path(configfile).resolve())) if configfile else ())
     result = {
         "scale": scale, "cores": cores, "pooled_runs": pooled_runs, "racing_fraction": fraction,
         "racing_source": source, "lengths_source": lengths_source, "unit": unit, "cpu": cpu_model(),
@@ -533,6 +571,8 @@ def estimate_arguments(p):
     p.add_argument("--measured-from", default=None, metavar="DIR",
                    help="a finished build's data folder (data/quick): its evolution's recorded trial-steps, "
                         "post-evaluation, noise sweep and phase trials give the trials' mean lengths")
+    p.add_argument("--configfile", default=None, metavar="YAML",
+                   help="a config file on top of the scale's, as snakemake --configfile (config/swarm.yaml)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     return run_estimate
 
@@ -545,6 +585,9 @@ def run_estimate(args) -> int:
         raise UsageError(f"--racing-from: no such file: {args.racing_from}")
     if args.measured_from is not None and not Path(args.measured_from).is_dir():
         raise UsageError(f"--measured-from: no such folder: {args.measured_from}")
-    r = estimate(args.scale, args.cores, args.pooled_runs, args.racing_from, measured_from=args.measured_from)
+    if args.configfile is not None and not Path(args.configfile).is_file():
+        raise UsageError(f"--configfile: no such file: {args.configfile}")
+    r = estimate(args.scale, args.cores, args.pooled_runs, args.racing_from, measured_from=args.measured_from,
+                 configfile=args.configfile)
     print(json.dumps(r) if args.json else format_estimate(r))
     return 0

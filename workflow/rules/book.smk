@@ -50,7 +50,7 @@ if CHOSEN == "evolved":
 rule book_notebook:
     input:
         notebook=f"{BOOK_SRC}/{{chapter}}.md",
-        data=lambda wc: book_dag.notebook_inputs(f"{BOOK_SRC}/{wc.chapter}.md", DATA, FIGURES) + REFERENCE_INPUT,
+        data=lambda wc: book_dag.notebook_inputs(f"{BOOK_SRC}/{wc.chapter}.md", DATA, FIGURES, SWARM_N) + REFERENCE_INPUT,
     output:
         f"{BOOK_EXECUTED}/{{chapter}}.ipynb",
     log:

@@ -59,6 +59,9 @@ if not (workflow.remote_exec or workflow.subprocess_exec):
     if _damaged:
         raise WorkflowError(_damaged)
 FIGURES = f"figures/{BUILD}"
+# The robot counts the N-robot study evolves for (workflow/rules/swarm.smk); none when the build analyses the
+# reference controller.
+SWARM_N = [int(n) for n in config["swarm_evolution"]["n_robots"]] if CHOSEN == "evolved" else []
 LOGS = f"logs/{BUILD}"
 BENCH = f"benchmarks/{BUILD}"
 # Jobs find `python` on PATH: the environment running snakemake, or the rule's

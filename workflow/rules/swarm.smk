@@ -5,12 +5,12 @@
 # controller, as for the cloned two-robot one, and its animated example.  Each N has its own
 # resolved config (data/<scale>/swarm/n<N>/config.json), embedded in its datasets.
 SWARM = config["swarm_evolution"]
-SWARM_N = [int(n) for n in SWARM["n_robots"]]
-SDATA = f"{DATA}/swarm/n{{n}}"
+SDATA = f"{DATA}/swarm/n{{n}}"  # book_dag.swarm_dir
 SLOGS = f"{LOGS}/swarm/n{{n}}"
 SBENCH = f"{BENCH}/swarm/n{{n}}"
 SWARM_CONFIGS = {n: swarm_config(config, n) for n in SWARM_N}
 SWARM_FIGURES = ["sbotlab-scalability-structure"]  # the animated example of the evolved controller
+SWARM_SELECTION_KEYS = ("first_generation", "stride", "repeats", "seed")  # what swarm-select reads of the section
 for _n, _cfg in SWARM_CONFIGS.items():
     PROVENANCE_FILES[f"{DATA}/swarm/n{_n}/config.json"] = json.dumps(_cfg, indent=2, sort_keys=True)
 
@@ -78,7 +78,8 @@ rule swarm_select:
     params:
         sbotlab=SBOTLAB,
         config_json=swarm_config_json,
-        settings=lambda wc: settings(swarm_evolution=SWARM, evolution={k: swarm_cfg(wc)["evolution"][k] for k in ("theta_n", "noise_scale")}),
+        settings=lambda wc: settings(swarm_evolution={k: SWARM[k] for k in SWARM_SELECTION_KEYS},
+                                     evolution={k: swarm_cfg(wc)["evolution"][k] for k in ("theta_n", "noise_scale")}),
     threads: 1
     conda:
         conda_env
