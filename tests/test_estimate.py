@@ -41,6 +41,13 @@ def test_work_model_counts_the_trials_each_job_runs():
     assert estimate.job_trials("figure", paper, 4, 1.0) == 0
     # N robots cost (N / 2)^2 two-robot trials each: N = 2, 3, 4, 6
     assert estimate.job_trials("scalability", paper, 4, 1.0) == 1000 * (1 + 2.25 + 4 + 9)
+    # The N-robot study: none by default; a three-robot run is 40 trials of up to 500 steps per genotype, at
+    # 2.25 two-robot trials' cost each; its selection, every run's pool and last best on 25 trial sets.
+    assert estimate.job_trials("swarm_evolve", _config("quick"), 4, 1.0) == 0
+    study = cfg.merge(_config("quick"), {"swarm_evolution": {"n_robots": [3]}})
+    assert estimate.job_trials("swarm_evolve", study, 4, 1.0) == 2000 * 100 * 40 * 2.25 * 2
+    assert estimate.job_trials("swarm_select", study, 4, 1.0) == 4 * (100 + 1) * 25 * 40 * 2.25 * 2
+    assert estimate.base_rule("swarm_scalability") == "scalability"
 
 
 def test_projection_adds_jobs_and_spreads_them_over_the_cores():
@@ -143,6 +150,17 @@ def test_every_engine_rule_asks_snakemake_for_the_estimator_s_runtime(tmp_path):
     want = {rule: estimate.job_runtime_minutes(rule, paper) for rule in engine}
     assert engine == want
     assert seen["evolve"] > estimate.RUNTIME_FLOOR_MINUTES and seen["select_chunk"] > estimate.RUNTIME_FLOOR_MINUTES
+    # and the N-robot study's rules, with each robot count's own config
+    study = cfg.merge(paper, {"swarm_evolution": {"n_robots": [3]}})
+    swarm = {}
+    for block in re.split(r"\n(?=rule \w+:\n)", estimate._dry_run(root, "--config", "scale=paper",
+                                                                 "swarm_evolution={n_robots: [3]}")):
+        head, runtime = re.match(r"rule (\w+):\n", block), re.search(r"runtime=(\d+)", block)
+        if head and runtime and head.group(1).startswith("swarm_"):
+            swarm[head.group(1)] = int(runtime.group(1))
+    assert {"swarm_evolve", "swarm_select", "swarm_scalability"} <= set(swarm)
+    assert {rule: swarm[rule] for rule in ("swarm_evolve", "swarm_select", "swarm_scalability")} == {
+        rule: estimate.job_runtime_minutes(rule, study) for rule in ("swarm_evolve", "swarm_select", "swarm_scalability")}
 
 
 def _evolution_with_steps(per_trial, population=10, theta_n=2, trials_per_duplet=2):

@@ -155,10 +155,14 @@ def test_figure_command_names_a_missing_or_wrong_dataset(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_the_workflow_writes_one_file_set_per_id(e2e_root):
-    """The test-scale build's figures/ holds exactly the table's files: each ID is a file stem there."""
-    written = {p.name for p in (e2e_root / "figures" / "test").iterdir() if not p.name.startswith(".")}
+    """The test-scale build's figures/ holds exactly the table's files: each ID is a file stem there; and the
+    N-robot study's folder (the test scale evolves for three robots) its animated example."""
+    folder = e2e_root / "figures" / "test"
+    written = {p.name for p in folder.iterdir() if not p.name.startswith(".")}
     expected = {name for figure_id in figures.FIGURES for name in figures.output_files(figure_id)}
-    assert written == expected
+    assert written == expected | {"swarm"}
+    assert sorted(p.relative_to(folder).as_posix() for p in (folder / "swarm").rglob("*") if p.is_file()) == [
+        "swarm/n3/sbotlab-scalability-structure.gif"]
     for figure_id in figures.FIGURES:
         log = e2e_root / "logs" / "test" / "figures" / f"{figure_id}.log"
         bench = e2e_root / "benchmarks" / "test" / "figures" / f"{figure_id}.tsv"

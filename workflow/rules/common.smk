@@ -151,6 +151,15 @@ def swarm_config(cfg, n):
             "swarm_evolution": {**sw, "n_robots": [int(n)]}}
 
 
+def swarm_cfg(wc):
+    """The resolved config of the N-robot study's robot count ``wc.n`` (SWARM_CONFIGS: workflow/rules/swarm.smk)."""
+    return SWARM_CONFIGS[int(wc.n)]
+
+
+def swarm_config_json(wc):
+    return f"{DATA}/swarm/n{wc.n}/config.json"
+
+
 def swarm_checkpoint_tag(cfg, n):
     """An N-robot run's checkpoint tag: its evolution settings and its robot count."""
     return checkpoint_tag({**cfg["evolution"], "n_robots": int(n)})

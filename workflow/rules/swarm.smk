@@ -19,14 +19,6 @@ wildcard_constraints:
     n="|".join(map(str, SWARM_N)) if SWARM_N else "(?!)",
 
 
-def swarm_cfg(wc):
-    return SWARM_CONFIGS[int(wc.n)]
-
-
-def swarm_config_json(wc):
-    return f"{DATA}/swarm/n{wc.n}/config.json"
-
-
 rule swarm_evolve:
     output:
         f"{SDATA}/runs/run{{seed}}.nc",
