@@ -39,14 +39,14 @@ def test_work_model_counts_the_trials_each_job_runs():
     trials = sel["theta_n"] * (sel["theta_n"] + 1) // 2 * sel["trials_per_duplet"]
     assert estimate.job_trials("race_sample", test, 1, 0.5) == pytest.approx(min(here, chunk) * trials * 0.5)
     assert estimate.job_trials("figure", paper, 4, 1.0) == 0
-    # N robots cost (N / 2)^2 two-robot trials each: N = 2, 3, 4, 6
-    assert estimate.job_trials("scalability", paper, 4, 1.0) == 1000 * (1 + 2.25 + 4 + 9)
+    # an N-robot trial costs 1.1 N two-robot trials: N = 2, 3, 4, 6
+    assert estimate.job_trials("scalability", paper, 4, 1.0) == pytest.approx(1000 * 1.1 * (2 + 3 + 4 + 6))
     # The N-robot study: none by default; a three-robot run is 40 trials of up to 500 steps per genotype, at
-    # 2.25 two-robot trials' cost each; its selection, every run's pool and last best on 25 trial sets.
+    # 3.3 two-robot trials' cost each; its selection, every run's pool and last best on 25 trial sets.
     assert estimate.job_trials("swarm_evolve", _config("quick"), 4, 1.0) == 0
     study = cfg.merge(_config("quick"), {"swarm_evolution": {"n_robots": [3]}})
-    assert estimate.job_trials("swarm_evolve", study, 4, 1.0) == 2000 * 100 * 40 * 2.25 * 2
-    assert estimate.job_trials("swarm_select", study, 4, 1.0) == 4 * (100 + 1) * 25 * 40 * 2.25 * 2
+    assert estimate.job_trials("swarm_evolve", study, 4, 1.0) == pytest.approx(2000 * 100 * 40 * 3.3 * 2)
+    assert estimate.job_trials("swarm_select", study, 4, 1.0) == pytest.approx(4 * (100 + 1) * 25 * 40 * 3.3 * 2)
     assert estimate.base_rule("swarm_scalability") == "scalability"
 
 

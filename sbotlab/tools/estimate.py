@@ -133,9 +133,16 @@ def paper_selection_core_hours(seconds_per_trial: float) -> float:
     return seconds_per_trial * paper.POOL_SIZE * paper.value(paper.SELECTION, "trials") / 3600.0
 
 
+# A step of the N-robot engine (sbotlab.engine.swarm) costs about this many two-robot engine steps per robot:
+# measured on the evolution trial sets with random genotypes, 0.24, 0.77 and 3.2 CPU-s a generation for
+# N = 2, 3 and 4 against 0.11 for the two-robot engine (book/reconstruction.md, "trials for evolving N robots"):
+# 2.2, 3.5 and 5.5 two-robot steps per step, about 1.1 N.
+SWARM_STEP_COST = 1.1
+
+
 def robot_cost(n_robots) -> float:
-    """Two-robot trials' worth of one N-robot trial of the same length: every pair is sensed and collided."""
-    return (int(n_robots) / 2) ** 2
+    """Two-robot trials' worth of one N-robot trial of the same length (the N-robot engine's, SWARM_STEP_COST)."""
+    return SWARM_STEP_COST * int(n_robots)
 
 
 def swarm_trials(n_robots: int, evolution: dict) -> float:
