@@ -226,3 +226,16 @@ def test_the_chapter_reads_each_robot_count_s_datasets():
     assert "data/q/swarm/n3/swarm_selection.nc" in with_study and "data/q/swarm/n4/scalability.nc" in with_study
     assert "figures/q/swarm/n4/sbotlab-scalability-structure.gif" in with_study
     assert "swarm" in dag.toc_files(REPO / "book" / dag.TOC)
+
+
+def test_the_evolution_curves_of_n_robot_runs_name_the_robot_count():
+    """The paper's run count is for two robots: an N-robot evolution's figure says what it was evolved for."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from sbotlab.plots.evolution import plot_evolution_curves
+
+    three = plot_evolution_curves(_evolution(n_robots=3)).axes[0].get_title()
+    two = plot_evolution_curves(_evolution(n_robots=2)).axes[0].get_title()
+    assert three.endswith("evolved for 3 robots") and "paper" not in three
+    assert "(paper: 4 of 20)" in two

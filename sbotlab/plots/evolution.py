@@ -51,11 +51,10 @@ def plot_evolution_curves(evo: xr.Dataset, config=None):
     ax.set_xlabel("generation")
     ax.set_ylabel(f"fitness F (mean over {_trials_per_genotype(config)} trials)")
     n_reached = int(evo.reached_F100.sum())
-    ax.set_title(
-        f"Evolution: {n_reached} of {evo.sizes['run']} runs reached F = 100 "
-        f"(paper: {paper.value(paper.EVOLUTION, 'runs_reaching_F100')} of {paper.value(paper.EVOLUTION, 'runs')})",
-        fontsize=10,
-    )
+    robots = int(evo.attrs.get("n_robots", 2))  # runs evolved for N > 2 robots record N; the paper evolved for two
+    paper_runs = (f" (paper: {paper.value(paper.EVOLUTION, 'runs_reaching_F100')} of "
+                  f"{paper.value(paper.EVOLUTION, 'runs')})" if robots == 2 else f", evolved for {robots} robots")
+    ax.set_title(f"Evolution: {n_reached} of {evo.sizes['run']} runs reached F = 100{paper_runs}", fontsize=10)
     if evo.sizes["run"] <= 10:
         ax.legend(fontsize=SMALL_PT, ncol=2, loc="lower right")
     cap = scale_caption(config or {})
