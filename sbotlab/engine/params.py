@@ -96,22 +96,24 @@ def check_rule(rule: ProtocolRule) -> ProtocolRule:
 EVOLUTION_TRIALS = 40  # section 5's trials per genotype: the least an N-robot evolution's trial set holds
 
 
-def _robots(n_robots) -> int:
-    if isinstance(n_robots, bool) or int(n_robots) != n_robots or n_robots < 2:
-        raise ValueError(f"n_robots must be an integer >= 2, got {n_robots!r}")
-    return int(n_robots)
+def count(name: str, value, least: int) -> int:
+    """``value`` as an int, refused (ValueError naming ``name``) unless it is an integer >= ``least``."""
+    if isinstance(value, bool) or int(value) != value or value < least:
+        raise ValueError(f"{name} must be an integer >= {least}, got {value!r}")
+    return int(value)
 
 
 def evolution_trials(n_robots: int, theta_n: int = 4) -> tuple[int, int]:
     """(orientation combinations, repeats) of an N-robot evolution's trial set: every combination with repetition
     of Theta_n for N robots (eq. 3), each repeated until the set holds at least EVOLUTION_TRIALS trials
     (two robots, Theta_4: the paper's 10 duplets x 4)."""
-    combos = comb(int(theta_n) + _robots(n_robots) - 1, _robots(n_robots))  # eq. 3 for N robots
+    n = count("n_robots", n_robots, 2)
+    combos = comb(int(theta_n) + n - 1, n)  # eq. 3 for N robots
     return combos, -(-EVOLUTION_TRIALS // combos)
 
 
 def evolution_limits(n_robots: int) -> tuple[int, int]:
     """(max_steps, max_collisions) of an N-robot evolution trial: section 5's 250 steps and 20 collisions per
     spanning pair, times N - 1 (the grips one structure of N robots needs)."""
-    pairs = _robots(n_robots) - 1
+    pairs = count("n_robots", n_robots, 2) - 1
     return paper.MAX_STEPS * pairs, paper.MAX_COLLISIONS * pairs

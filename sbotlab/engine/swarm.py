@@ -92,6 +92,7 @@ from sbotlab.engine import ctrnn, evaluate, fitness, grip_graph, loop, sensors, 
 from sbotlab.engine._xla import materialise
 from sbotlab.engine.orientations import combinations, theta
 from sbotlab.engine.params import EVOLUTION_TRIALS, NO_COLLISION_LIMIT, evolution_limits, evolution_trials  # noqa: F401
+from sbotlab.engine.params import count as _count
 from sbotlab.engine.rows import TRAJECTORY_ROWS_PER_CALL as ROWS_PER_CALL
 from sbotlab.engine.rows import padded_rows
 
@@ -477,12 +478,6 @@ def evolution_outcomes(genotypes, seed: int, n_robots: int, stream=(), theta_n: 
     F = fitness.swarm_trial_fitness(r.final_pos, r.n_collisions, grips, r.gs_steps, r.steps)
     one = grip_graph.one_structure(grips)
     return F, one, int(r.steps.astype(np.int64).sum())
-
-
-def _count(name, value, least):
-    if isinstance(value, bool) or int(value) != value or value < least:
-        raise ValueError(f"{name} must be an integer >= {least}, got {value!r}")
-    return int(value)
 
 
 def _validate_starts(starts: Starts, radius: float) -> Starts:
