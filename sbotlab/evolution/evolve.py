@@ -405,9 +405,12 @@ class _Run:
 
 
 def _evolved_robots(run: xr.Dataset) -> int:
-    """The robot count a run dataset was evolved for (its record names one only when it is not 2)."""
-    text = str(run.attrs.get("evolution_config", ""))
-    return int(json.loads(text).get("n_robots", 2)) if text.lstrip().startswith("{") else 2
+    """The robot count a run dataset was evolved for (its record names one only when it is not 2; an empty
+    record: 2)."""
+    try:
+        return int(json.loads(str(run.attrs.get("evolution_config", "")) or "{}").get("n_robots", 2))
+    except (ValueError, AttributeError) as exc:
+        raise io.DatasetError(f"run of seed {run.attrs.get('seed')}: unreadable evolution_config: {exc}") from exc
 
 
 def combine(run_paths, out, workflow_config=None) -> Path:
