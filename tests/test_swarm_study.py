@@ -75,8 +75,9 @@ def test_the_selection_refuses_two_robot_runs():
         ss.swarm_selection(_evolution(n_robots=2), SW, theta_n=4, noise_scale=1.0)
 
 
-def test_each_member_s_numbers_are_those_it_gets_alone():
+def test_each_member_s_numbers_are_those_it_gets_alone(monkeypatch):
     """Members share trials in batches; a member's mean fitness and one-structure share do not depend on them."""
+    monkeypatch.setattr(ss, "ROWS_PER_CALL", 80)  # two members per engine call: batches of 2 and 1
     rng = np.random.default_rng(3)
     g = rng.uniform(-4, 4, (3, GENOTYPE_LENGTH))
     together = ss.evaluate_members(g, 3, 1, 1101, 4, 1.0)
@@ -239,3 +240,19 @@ def test_the_evolution_curves_of_n_robot_runs_name_the_robot_count():
     two = plot_evolution_curves(_evolution(n_robots=2)).axes[0].get_title()
     assert three.endswith("evolved for 3 robots") and "paper" not in three
     assert "(paper: 4 of 20)" in two
+
+
+def test_one_structure_is_the_largest_structure_holding_every_robot():
+    """The vectorised check the N-robot selection counts success with agrees with the grip graph's structures."""
+    from sbotlab.engine import grip_graph
+
+    rng = np.random.default_rng(5)
+    for n in (2, 3, 4, 6):
+        g = np.zeros((400, n, n), bool)
+        target = rng.integers(0, n, (400, n))
+        grips = (rng.random((400, n)) < 0.7) & (target != np.arange(n))
+        rows, cols = np.nonzero(grips)
+        g[rows, cols, target[rows, cols]] = True
+        assert (grip_graph.one_structure(g) == (grip_graph.largest_structure(g) == n)).all()
+    chain, pairs = graph(4, (0, 1), (1, 2), (3, 2)) >= 0, graph(4, (0, 1), (2, 3)) >= 0
+    assert grip_graph.one_structure(np.stack([chain, pairs])).tolist() == [True, False]
