@@ -28,6 +28,26 @@ os.environ.setdefault("SBOTLAB_JAX_CACHE", str(REPO / ".cache" / "jax"))
 _RUNNING: dict = {}  # the test being set up or run
 
 
+def _cpu_seconds() -> float:
+    """CPU time of this process and of every child process it has waited for (their children included)."""
+    import resource
+
+    me, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + children.ru_utime + children.ru_stime
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_protocol(item, nextitem):
+    """With SBOTLAB_TEST_CPU=FILE, append each test's CPU seconds (set-up, call and tear-down, the processes it
+    waited for included) and its id to FILE: where the suite's CPU time goes (docs/testing.md)."""
+    log = os.environ.get("SBOTLAB_TEST_CPU")
+    start = _cpu_seconds() if log else 0.0
+    yield
+    if log:
+        with open(log, "a") as fh:
+            fh.write(f"{_cpu_seconds() - start:.2f}\t{item.nodeid}\n")
+
+
 @pytest.hookimpl(tryfirst=True)
 def pytest_runtest_setup(item):
     # before the item's fixtures are made, so that a session fixture (e2e_root) sees the test that needs it

@@ -10,6 +10,7 @@ from sbotlab.book import dag as book_dag, reference
 from sbotlab.data import contracts
 from sbotlab.settings import config
 from sbotlab.tools import reproducibility
+from sbotlab.tools.estimate import snakemake_jobs
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -59,22 +60,30 @@ def test_the_stages_after_selection_run_on_the_reference_controller(e2e_root, tm
         contracts.load_evolution(e2e_root / "data" / "test" / "evolution.nc").best_genotype.isel(run=0, generation=0),
         np.float32)]
     record.write_text(json.dumps(rec))
-    snakemake(root, "--cores", "2", "--config", "scale=test", "chosen=reference")
-    data = root / "data" / "test-reference"
+    args = ("--config", "scale=test", "chosen=reference")
+    # The whole DAG, book and figures included, plans no evolution and no selection job ...
+    planned = snakemake_jobs("test", root, extra=("chosen=reference",))
+    assert {"posteval", "robot_tests", "figure", "book"} <= set(planned), planned
+    assert not {r for r in planned if "evolve" in r or r.startswith("select")}, planned
+    # ... and running its datasets and two of its chapters is enough to check what they analyse (the figures and
+    # the other chapters are those of every build, which the shared test-scale build makes).
+    data, executed = root / "data" / "test-reference", root / "book" / "_executed" / "test-reference"
+    datasets = ("posteval.nc", "snapshots.nc", "noise_sweep.nc", "phases.nc", "robot_tests.nc", "scalability.nc",
+                "role_map.nc")
+    snakemake(root, "--cores", "2", *args, *[f"data/test-reference/{name}" for name in datasets],
+              f"{executed.relative_to(root)}/reference.ipynb", f"{executed.relative_to(root)}/posteval.ipynb")
     sel = contracts.load_selection(data / "selection.nc")
     assert np.array_equal(contracts.chosen_genotype(sel).astype(np.float32), reference.genotype(rec))
     # The post-evaluation ran on that genotype: a sample of its trials re-run from it is bitwise the same.
     check = reproducibility.rerun_posteval_sample(data / "posteval.nc", data / "selection.nc", n_trials=16)
     assert check["identical"] == check["n"] > 0
-    for name in ("snapshots.nc", "noise_sweep.nc", "phases.nc", "robot_tests.nc", "scalability.nc", "role_map.nc"):
+    for name in datasets:
         assert (data / name).exists(), name
     # No evolution and no selection ran.
     assert not (data / "evolution.nc").exists() and not (data / "runs").exists()
     assert not (data / "selection").exists() and not (root / "benchmarks" / "test-reference" / "evolve").exists()
     assert contracts.load_role_map(data / "role_map.nc").sizes["controller"] == 1
-    html = root / "book" / "_build" / "test-reference" / "html"
-    assert "reference controller" in (html / "reference.html").read_text()
-    assert "This build ran no evolution or selection of its own" in (html / "posteval.html").read_text()
-    assert not (html / "evolution.html").exists()
+    assert "reference controller" in (executed / "reference.ipynb").read_text()
+    assert "This build ran no evolution or selection of its own" in (executed / "posteval.ipynb").read_text()
     # The evolved build's folders are untouched.
     assert not (root / "data" / "test").exists()

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import sbotlab.engine
+from sbotlab.analysis import statistics
 from sbotlab.data import contracts, io
 from sbotlab.settings import config, sections
 from sbotlab.stages import scalability as sc
@@ -114,7 +115,8 @@ def test_summary_counts_and_intervals():
     two, four = sc.summary(ds)
     assert (two["n_robots"], two["trials"], two["one_structure"], two["any_grip"]) == (2, 3, 3, 3)
     assert (four["one_structure"], four["any_grip"]) == (1, 2)
-    assert four["one_structure_low"] < 1 / 3 < four["one_structure_high"]
+    assert (four["one_structure_low"], four["one_structure_high"]) == statistics.binomial_ci(1, 3)
+    assert (two["any_grip_low"], two["any_grip_high"]) == statistics.binomial_ci(3, 3)
     assert four["largest"] == pytest.approx(7 / 3) and four["largest_low"] <= 7 / 3 <= four["largest_high"]
     assert two["time_to_first_grip"] == pytest.approx(2.0)  # median of 1, 2, 3 s
     assert (two["stuck"], four["stuck"]) == (0, 0)

@@ -202,9 +202,13 @@ def test_breakdown_all_matches_the_sweep_and_silenced_sources_are_silent():
     np.testing.assert_array_equal(br["F"].sel(component="motor", noise_scale=1.0).values, direct["F"].values)
 
 
-def test_wilson_and_symmetric_reach():
-    lo, hi = statistics.wilson(95, 100)
-    assert lo < 0.95 < hi and 0.88 < lo and hi < 0.98
+def test_the_share_interval_is_exact_and_symmetric_reach():
+    # Clopper-Pearson's closed forms at the ends: 0 of n has upper edge 1 - 0.025^(1/n), n of n lower edge 0.025^(1/n)
+    assert statistics.binomial_ci(0, 10) == (0.0, pytest.approx(1 - 0.025 ** 0.1, abs=1e-12))
+    assert statistics.binomial_ci(10, 10) == (pytest.approx(0.025 ** 0.1, abs=1e-12), 1.0)
+    lo, hi = statistics.binomial_ci(95, 100)
+    assert 0.88 < lo < 0.95 < hi < 0.99
+    assert statistics.BINOMIAL_INTERVAL == "Clopper-Pearson"
     levels = [0, 0.01, 0.1, 1]
     assert av.symmetric_reach(levels, [1, 1, 1, 1], [0, 0.5, 0.96, 0.99]) == 0.1
     assert av.symmetric_reach(levels, [1, 1, 1, 1], [0, 0.96, 0.5, 0.99]) == 1  # must stay reached
@@ -227,7 +231,7 @@ def test_variants_run_at_the_test_scale_and_the_chapter_renders_them(e2e_root):
     data = e2e_root / "data" / "test"
     cfg = yaml.safe_load((e2e_root / "config" / "scales" / "test.yaml").read_text())
     names = list(cfg["variants"])
-    assert len(names) == 2 and not (data / "variants" / "baseline").exists()  # the baseline is the main results
+    assert names == ["quantised"] and not (data / "variants" / "baseline").exists()  # the baseline is the main results
     for name in names:
         for ds in ("evolution.nc", "selection.nc", "posteval.nc", "noise_sweep.nc", "noise_breakdown.nc",
                    "phases.nc", "pool_roles.nc", "run_findings.nc"):
@@ -237,11 +241,11 @@ def test_variants_run_at_the_test_scale_and_the_chapter_renders_them(e2e_root):
     # A variant's own settings reach its jobs: the quantised variant runs one evolutionary run.
 
     assert contracts.load_evolution(data / "variants" / "quantised" / "evolution.nc").sizes["run"] == 1
-    # Its world is really another world: same seeds, different evolution (the fitness records, not the
+    # Its world is really another world: the same seed, another evolution (the fitness records, not the
     # embedded config, which differs whatever the world does).
-    base = contracts.load_evolution(data / "evolution.nc")
-    other = contracts.load_evolution(data / "variants" / "motor_relative" / "evolution.nc")
-    assert list(base.run.values) == list(other.run.values)
+    base = contracts.load_evolution(data / "evolution.nc").sel(run=[1])
+    other = contracts.load_evolution(data / "variants" / "quantised" / "evolution.nc")
+    assert list(other.run.values) == [1]
     assert not np.array_equal(base.mean_fitness.values, other.mean_fitness.values)
     summary = contracts.load_variants_summary(data / "variants_summary.nc")
     assert list(summary.variant.values) == ["baseline", *names]

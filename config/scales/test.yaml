@@ -59,10 +59,9 @@ snapshots:
   trials_per_duplet: 1
   seed: 5005
 # Two tiny variants, so the test run builds the sensitivity chapter.
+# One variant, with a world of its own and an evolution setting of its own, is enough to test the
+# study's wiring (config/sensitivity.yaml holds the study's set).
 variants:
-  motor_relative:
-    description: motor noise Z (1 + U[+-0.1])
-    world: {motor_noise_relative: true}
   quantised:
     description: motor commands and camera readings quantised
     world: {motor_levels: 32, camera_levels: 50}

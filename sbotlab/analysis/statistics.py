@@ -9,6 +9,7 @@ import numpy as np
 
 Z95 = 1.959963984540054  # the standard normal's 97.5 % quantile
 BOOTSTRAP_RESAMPLES = 2000
+BINOMIAL_INTERVAL = "Clopper-Pearson"  # the name of binomial_ci's interval, for captions
 CI_LEVEL = 0.95
 NFFT = 512
 
@@ -31,17 +32,6 @@ def bootstrap_mean_ci(values, n_resamples=BOOTSTRAP_RESAMPLES, level=CI_LEVEL, s
         means = row[idx].mean(axis=1)
         lo[i], hi[i] = np.quantile(means, q)
     return lo.reshape(lead), hi.reshape(lead)
-
-
-def wilson(k, n, z: float = Z95):
-    """Wilson score interval of a binomial proportion k / n: (low, high); NaN for n = 0."""
-    k, n = float(k), float(n)
-    if n <= 0:
-        return float("nan"), float("nan")
-    p = k / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return centre - half, centre + half
 
 
 def median_ci(values, seed: int = 0, resamples: int = BOOTSTRAP_RESAMPLES, level: float = CI_LEVEL):
@@ -70,8 +60,12 @@ def paired_tie(f_member, f_chosen, z: float = Z95):
 
 
 def binomial_ci(k: int, n: int, level: float = CI_LEVEL) -> tuple[float, float]:
-    """Clopper-Pearson (exact) interval of a share ``k`` of ``n`` ((nan, nan) when n = 0): the scorecard's, for
-    shares of trials and of runs.  The scalability and sensitivity datasets hold :func:`wilson` intervals."""
+    """Clopper-Pearson (exact) interval of a share ``k`` of ``n`` ((nan, nan) when n = 0).
+
+    The project's one interval for a share, of trials or of runs: the scorecard, the sensitivity
+    study, scalability and the N-robot study all use it.  Exact rather than Wilson's because many
+    shares here are of a few runs (k of 2-20) or sit at 0 % or 100 %, where it keeps its coverage.
+    """
     from scipy.stats import beta
 
     k, n = int(k), int(n)

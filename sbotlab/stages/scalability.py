@@ -48,7 +48,7 @@ from collections import Counter
 import numpy as np
 import xarray as xr
 
-from sbotlab.analysis.statistics import bootstrap_mean_ci, median_ci, wilson
+from sbotlab.analysis.statistics import binomial_ci, bootstrap_mean_ci, median_ci
 from sbotlab.analysis.trials import load_chosen_genotype
 from sbotlab.data import contracts, paper
 from sbotlab.data.io import write_dataset
@@ -308,7 +308,7 @@ def example_traces(genotype, ds: xr.Dataset, runs: dict, time_cap: int) -> xr.Da
 def summary(ds: xr.Dataset) -> list[dict]:
     """Per number of robots: each measure with its 95 % interval.
 
-    Shares (one structure, any grip) carry Wilson intervals; means (largest
+    Shares (one structure, any grip) carry ``binomial_ci`` intervals; means (largest
     structure, grips, robots alone, collisions) percentile-bootstrap
     intervals; the time to the first grip is a median over the trials with a
     grip, with its bootstrap interval.  ``stuck`` counts the trials without
@@ -324,7 +324,7 @@ def summary(ds: xr.Dataset) -> list[dict]:
                "any_grip": int(gripped.sum()), "stuck": int(stuck.sum())}
         for key in ("one_structure", "any_grip"):
             row[f"{key}_rate"] = row[key] / row["trials"] if row["trials"] else float("nan")
-            row[f"{key}_low"], row[f"{key}_high"] = wilson(row[key], row["trials"])
+            row[f"{key}_low"], row[f"{key}_high"] = binomial_ci(row[key], row["trials"])
         for key in ("largest", "n_grips", "n_alone", "n_collisions", "n_structures"):
             v = ds[key].values[i].astype(np.float64)
             lo, hi = bootstrap_mean_ci(v) if v.size else (np.nan, np.nan)
@@ -484,7 +484,7 @@ def compared(evolved: xr.Dataset, cloned: xr.Dataset) -> list[dict]:
 
 
 def _versus(e: dict, c: dict) -> str:
-    """'higher', 'lower' or 'not distinguishable': the two one-structure shares' Wilson intervals apart or not."""
+    """'higher', 'lower' or 'not distinguishable': the two one-structure shares' 95 % intervals apart or not."""
     if e["one_structure_low"] > c["one_structure_high"]:
         return "higher"
     if e["one_structure_high"] < c["one_structure_low"]:

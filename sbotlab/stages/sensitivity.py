@@ -23,7 +23,7 @@ import xarray as xr
 
 from sbotlab.analysis.behaviour import PhaseRule, detect_trial, sign_change_events, trace_signals
 from sbotlab.analysis.records import DOES_BOTH, does_both, per_controller, posteval_dataset
-from sbotlab.analysis.statistics import median_ci, paired_tie, wilson
+from sbotlab.analysis.statistics import binomial_ci, median_ci, paired_tie
 from sbotlab.data import contracts
 from sbotlab.data.io import DatasetError, write_dataset
 from sbotlab.settings.arguments import UsageError, writable_output
@@ -126,7 +126,7 @@ def summarise_variant(folder) -> dict:
     }
     for name, mask in (("asym", ~sym), ("sym", sym)):
         k, n = int(ok[mask].sum()), int(ok[mask].size)
-        lo, hi = wilson(k, n)
+        lo, hi = binomial_ci(k, n)
         row.update({f"success_{name}": k / n, f"success_{name}_low": lo, f"success_{name}_high": hi})
         m, lo, hi = median_ci(pe["role_ratio"].values[mask])
         row.update({f"role_ratio_{name}": m, f"role_ratio_{name}_low": lo, f"role_ratio_{name}_high": hi})

@@ -33,7 +33,7 @@ import numpy as np
 import xarray as xr
 
 from sbotlab.analysis.pool import check_evolution, pool_members
-from sbotlab.analysis.statistics import wilson
+from sbotlab.analysis.statistics import binomial_ci
 from sbotlab.data import contracts
 from sbotlab.data.io import DatasetError, write_dataset
 from sbotlab.settings.arguments import UsageError, writable_output
@@ -161,12 +161,12 @@ def _run(args):
 
 def run_rows(sel: xr.Dataset) -> list[dict]:
     """Per evolutionary run: its best fitness during evolution, whether it was pooled, and its last best genotype's
-    mean fitness and one-structure share on the selection trials, with the share's Wilson 95 % interval."""
+    mean fitness and one-structure share on the selection trials, with the share's 95 % interval (``binomial_ci``)."""
     n = int(sel.attrs["n_trials"])
     rows = []
     for i, run in enumerate(sel.evolution_run.values):
         share = float(sel.last_success_rate.values[i])
-        lo, hi = wilson(int(round(share * n)), n)
+        lo, hi = binomial_ci(int(round(share * n)), n)
         rows.append({"run": int(run), "max_fitness": float(sel.max_fitness.values[i]),
                      "reached_F100": bool(sel.reached_F100.values[i]), "pooled": bool(sel.pooled.values[i]),
                      "last_mean_fitness": float(sel.last_mean_fitness.values[i]), "last_success": share,
