@@ -70,8 +70,8 @@ def test_the_stages_after_selection_run_on_the_reference_controller(e2e_root, tm
     data, executed = root / "data" / "test-reference", root / "book" / "_executed" / "test-reference"
     datasets = ("posteval.nc", "snapshots.nc", "noise_sweep.nc", "phases.nc", "robot_tests.nc", "scalability.nc",
                 "role_map.nc")
-    snakemake(root, "--cores", "2", *args, *[f"data/test-reference/{name}" for name in datasets],
-              f"{executed.relative_to(root)}/reference.ipynb", f"{executed.relative_to(root)}/posteval.ipynb")
+    snakemake(root, "--cores", "2", *[f"data/test-reference/{name}" for name in datasets],
+              f"{executed.relative_to(root)}/reference.ipynb", f"{executed.relative_to(root)}/posteval.ipynb", *args)
     sel = contracts.load_selection(data / "selection.nc")
     assert np.array_equal(contracts.chosen_genotype(sel).astype(np.float32), reference.genotype(rec))
     # The post-evaluation ran on that genotype: a sample of its trials re-run from it is bitwise the same.
