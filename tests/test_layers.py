@@ -133,12 +133,17 @@ def _workflow_imports() -> set[str]:
     return found
 
 
-def test_the_workflow_imports_only_jax_free_modules():
-    # Parsing the DAG must stay fast and light: no rule file may pull in JAX (1.5 s, hundreds of MB).
+# What no rule file may pull in: every Snakemake process (each build, each dry run, each cluster job's own
+# Snakemake) parses the DAG, and these cost it about 1.5 s (JAX), 0.9 s (matplotlib) and 0.5 s (xarray).
+HEAVY_FOR_THE_DAG = ("jax", "matplotlib", "xarray")
+
+
+def test_the_workflow_imports_no_jax_no_plotting_library_and_no_xarray():
     wanted = sorted(_workflow_imports())
-    assert "sbotlab.settings.config" in wanted, wanted
+    assert {"sbotlab.settings.config", "sbotlab.plots.figures", "sbotlab.book.reference"} <= set(wanted), wanted
     probe = ("import json, sys\nfor m in json.loads(sys.argv[1]):\n    __import__(m)\n"
-             "print(json.dumps(sorted(k for k in sys.modules if k == 'jax' or k.startswith('jax.'))[:3]))")
-    out = subprocess.run([sys.executable, "-c", probe, json.dumps(wanted)], capture_output=True, text=True, cwd=ROOT)
+             "print(json.dumps(sorted({k.split('.')[0] for k in sys.modules} & set(json.loads(sys.argv[2])))))")
+    out = subprocess.run([sys.executable, "-c", probe, json.dumps(wanted), json.dumps(HEAVY_FOR_THE_DAG)],
+                         capture_output=True, text=True, cwd=ROOT)
     assert out.returncode == 0, out.stderr
-    assert json.loads(out.stdout) == [], f"importing {wanted} imports JAX"
+    assert json.loads(out.stdout) == [], f"importing {wanted} imports {json.loads(out.stdout)}"

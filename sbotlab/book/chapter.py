@@ -13,7 +13,7 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import yaml
+from sbotlab.data.io import read_yaml
 
 SCALE_ENV = "SBOTLAB_SCALE"
 ROOT_ENV = "SBOTLAB_ROOT"
@@ -36,7 +36,7 @@ def current_scale(root=None) -> str:
         return os.environ[SCALE_ENV]
     cfg = Path(root or find_root()) / "config" / "config.yaml"
     if cfg.exists():
-        return (yaml.safe_load(cfg.read_text()) or {}).get("scale", "quick")
+        return (read_yaml(cfg.read_text()) or {}).get("scale", "quick")
     return "quick"
 
 

@@ -20,7 +20,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-import yaml
+from sbotlab.data.io import read_yaml
 
 BOOK_DIR = "book"
 TOC = "_toc.yml"  # the book of a build that evolves its controller
@@ -37,7 +37,7 @@ def front_matter(path) -> dict:
     end = re.search(r"^---\s*$", text[3:], flags=re.MULTILINE)
     if end is None:
         return {}
-    meta = yaml.safe_load(text[3 : 3 + end.start()]) or {}
+    meta = read_yaml(text[3 : 3 + end.start()]) or {}
     return meta if isinstance(meta, dict) else {}
 
 
@@ -87,7 +87,7 @@ def notebook_inputs(source, data_dir, figures_dir, swarm_n=()) -> list[str]:
 
 def toc_files(toc_path) -> list[str]:
     """Every file named in a Jupyter Book ``_toc.yml``, in reading order, without extensions."""
-    toc = yaml.safe_load(Path(toc_path).read_text(encoding="utf-8")) or {}
+    toc = read_yaml(Path(toc_path).read_text(encoding="utf-8")) or {}
     out: list[str] = []
 
     def strip(name):

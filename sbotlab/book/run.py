@@ -20,6 +20,7 @@ import yaml
 
 from sbotlab.book.chapter import ROOT_ENV, SCALE_ENV
 from sbotlab.book.dag import BOOK_DIR, TOC, chapters, is_notebook
+from sbotlab.data.io import read_yaml
 
 CELL_TIMEOUT_S = 1800
 # Text that must never appear in a built page.
@@ -134,7 +135,7 @@ def stage(book_dir, executed_dir, stage_dir, scale: str, toc: str = TOC) -> Path
     if stage_dir.exists():
         shutil.rmtree(stage_dir)
     stage_dir.mkdir(parents=True)
-    cfg = yaml.safe_load((book_dir / "_config.yml").read_text(encoding="utf-8")) or {}
+    cfg = read_yaml((book_dir / "_config.yml").read_text(encoding="utf-8")) or {}
     cfg["title"] = f"{cfg.get('title', 'sbotlab')} (scale: {scale})"
     cfg.setdefault("execute", {})["execute_notebooks"] = "off"
     (stage_dir / "_config.yml").write_text(yaml.safe_dump(cfg, sort_keys=False), encoding="utf-8")

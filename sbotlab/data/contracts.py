@@ -29,13 +29,15 @@ import numbers
 from dataclasses import dataclass, field
 from fnmatch import fnmatch
 from pathlib import Path
-from typing import Mapping
+from typing import TYPE_CHECKING, Mapping
 
 import numpy as np
-import xarray as xr
 
 from sbotlab.data.genotype import GENOTYPE_LENGTH
 from sbotlab.data.io import DatasetError, open_dataset
+
+if TYPE_CHECKING:  # xarray is imported where a dataset is opened or made: the figure table is read without it
+    import xarray as xr
 
 TEXT = "str"  # the dtype of a text variable: stored as any string dtype (fixed-width or object)
 
@@ -201,6 +203,8 @@ class Contract:
 
         def included(group):
             return {n: array(n, s) for n, s in group.items() if not s.optional or n in values}
+
+        import xarray as xr
 
         filled = {name: _ATTR_DEFAULTS[kind] for name, kind in {**PROVENANCE, **self.attrs}.items()}
         filled["config"] = "{}"

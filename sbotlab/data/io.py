@@ -9,10 +9,12 @@ import subprocess
 import tempfile
 from datetime import datetime, timezone
 from pathlib import Path
-
-import xarray as xr
+from typing import TYPE_CHECKING
 
 from sbotlab import __version__
+
+if TYPE_CHECKING:  # imported where a dataset is read: the workflow's own files are written without xarray
+    import xarray as xr
 
 ENGINE = "h5netcdf"
 
@@ -167,6 +169,15 @@ def write_dataset(ds: xr.Dataset, path, config=None, seed=None, extra_attrs=None
     return write_bytes_atomic(ds.to_netcdf(engine=ENGINE), path, before_commit=before_commit)
 
 
+def read_yaml(source):
+    """YAML text (or an open file) as Python values: ``yaml.safe_load``, with PyYAML's C parser where it is
+    built in.  Every Snakemake process reads the config, its schema and each chapter's front matter; the
+    C parser reads them about ten times faster, into the same values (tests/test_stages.py)."""
+    import yaml
+
+    return yaml.load(source, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+
+
 class DatasetError(ValueError):
     """A dataset is missing, unreadable or lacks what the caller needs."""
 
@@ -176,6 +187,8 @@ def open_dataset(path, required=(), load=True) -> xr.Dataset:
     path = Path(path)
     if not path.exists():
         raise DatasetError(f"dataset not found: {path}")
+    import xarray as xr
+
     try:
         ds = xr.open_dataset(path, engine=ENGINE)
         if load:
@@ -228,6 +241,8 @@ def dataset_digest(path, ignore_attrs=()) -> str:
 
     def attrs(a, skip=VOLATILE_ATTRS):
         return json.dumps({k: v for k, v in a.items() if k not in skip}, sort_keys=True, default=str)
+
+    import xarray as xr
 
     try:
         with xr.open_dataset(path, engine=ENGINE, decode_cf=False, decode_times=False) as ds:

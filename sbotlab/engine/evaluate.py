@@ -23,7 +23,7 @@ import jax.numpy as jnp
 from sbotlab.data import io
 from sbotlab.data.seeds import is_seed
 from sbotlab.engine import ctrnn, fitness, loop, orientations, world
-from sbotlab.engine.rows import MAX_CHUNK, PAD_MULTIPLE, padded_rows
+from sbotlab.engine.rows import MAX_CHUNK, PAD_MULTIPLE, call_rows, padded_rows
 from sbotlab.settings import config as workflow_config
 
 DISTANCE_RANGE = (25.0, 30.0)
@@ -68,16 +68,16 @@ def _validate_seed(seed) -> int:
     return int(seed)
 
 
-@partial(jax.jit, static_argnums=(1,))
-def _trial_keys(base, n_rep, duplet_idx):
+@jax.jit
+def _trial_keys(base, duplet_idx, repeat_idx):
+    """(run key data, distance draw) of each trial (duplet_idx[i], repeat_idx[i]); each entry on its own."""
     def one(d, r):
         k = jax.random.fold_in(jax.random.fold_in(base, d), r)
         dist_key, sim_key = jax.random.split(k)
         u = jax.random.uniform(dist_key, ())
         return jax.random.key_data(sim_key), u
 
-    rep = jnp.arange(n_rep)
-    return jax.vmap(lambda d: jax.vmap(lambda r: one(d, r))(rep))(duplet_idx)
+    return jax.vmap(one)(duplet_idx, repeat_idx)
 
 
 def make_trials(
@@ -106,17 +106,20 @@ def make_trials(
         if not is_seed(s):
             raise ValueError(f"stream entries must be integers in [0, 2**32), got {s!r}")
         base = jax.random.fold_in(base, int(s))
-    keys, u = _trial_keys(base, int(repeats), jnp.arange(len(d)))
-    keys = np.asarray(keys, dtype=np.uint32).reshape(-1, 2)
-    u = np.asarray(u, dtype=np.float64).reshape(-1)
     duplet_idx = np.repeat(np.arange(len(d)), repeats)
+    repeat_idx = np.tile(np.arange(repeats), len(d))
+    # Integer key arithmetic, padded to call_rows entries: one compilation serves many trial counts.
+    size = call_rows(len(duplet_idx))
+    keys, u = _trial_keys(base, *(_pad(i.astype(np.int32), size) for i in (duplet_idx, repeat_idx)))
+    keys = np.asarray(keys, dtype=np.uint32)[: len(duplet_idx)]
+    u = np.asarray(u, dtype=np.float64)[: len(duplet_idx)]
     return Trials(
         alpha=d[duplet_idx, 0],
         beta=d[duplet_idx, 1],
         distance=lo + (hi - lo) * u,
         key=keys,
         duplet=duplet_idx,
-        repeat=np.tile(np.arange(repeats), len(d)),
+        repeat=repeat_idx,
     )
 
 
@@ -325,7 +328,9 @@ def _run_early_exit(nets, row_g, cols, w_tree, segment_steps: int, counter: Exec
     # Pad the genotype table (batch axis last) by repeating its last genotype; rows never index the padding.
     G = jax.tree.leaves(nets)[0].shape[-1]
     slots = _genotype_slots(G)
-    nets = jax.tree.map(lambda p: jnp.concatenate([p, jnp.repeat(p[..., -1:], slots - G, axis=-1)], axis=-1), nets)
+    # (in NumPy: data movement only, and eager JAX compiles each shape it meets)
+    nets = jax.tree.map(lambda p: np.concatenate([p, np.repeat(p[..., -1:], slots - G, axis=-1)], axis=-1),
+                        jax.tree.map(np.asarray, nets))
     # Initial state of every row, batch axis last (run keys: batch axis first).
     # Every chunk padded to MAX_CHUNK rows: one compiled reset for every batch size.
     parts = []
@@ -420,7 +425,7 @@ def run_trial_sets(sets, noise_scale: float = 1.0, world_overrides=None, *, segm
     # Each set's genotypes are decoded on their own, as run_trials decodes them,
     # and the tables joined along the batch axis (last).
     nets = [ctrnn.decode(jnp.asarray(g)) for g, _ in sets]
-    nets = nets[0] if len(nets) == 1 else jax.tree.map(lambda *p: jnp.concatenate(p, axis=-1), *nets)
+    nets = nets[0] if len(nets) == 1 else jax.tree.map(lambda *p: np.concatenate(p, axis=-1), *nets)
     row_gs, col_sets, offset = [], [], 0
     for g, t in sets:
         row_g, cols = _rows(g, t)

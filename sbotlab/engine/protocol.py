@@ -53,7 +53,7 @@ import jax.numpy as jnp
 from sbotlab.engine import ctrnn, evaluate, loop, sensors, world
 from sbotlab.engine.params import ATTEMPT_KINDS, NO_COLLISION_LIMIT, OUTCOMES, ProtocolRule, check_rule  # noqa: F401
 from sbotlab.engine.rows import TRAJECTORY_ROWS_PER_CALL as ROWS_PER_CALL
-from sbotlab.engine.rows import padded_rows
+from sbotlab.engine.rows import call_rows
 
 
 def reposition(state: world.State, collided, radius, gap) -> world.State:
@@ -239,8 +239,8 @@ def _run(genotype, trials, rule, world_overrides, noise_scale, frames: bool):
     parts, frame_parts = [], []
     for start in range(0, len(trials), ROWS_PER_CALL):
         stop = min(start + ROWS_PER_CALL, len(trials))
-        # Padded to a multiple of PAD_MULTIPLE rows (bitwise the same rows in any batch); few distinct sizes compile.
-        res = _run_rows(net, *(evaluate._pad(c[start:stop], padded_rows(stop - start)) for c in cols), w_tree, rule)
+        # Padded to a power of two rows (bitwise the same rows in any batch); few distinct sizes compile.
+        res = _run_rows(net, *(evaluate._pad(c[start:stop], call_rows(stop - start)) for c in cols), w_tree, rule)
         gripper, t, n_col, m, fr = jax.tree.map(np.asarray, res)
         n = stop - start
         # frames are (steps, ..., batch): trial axis first, then steps

@@ -94,7 +94,7 @@ from sbotlab.engine.orientations import combinations, theta
 from sbotlab.engine.params import EVOLUTION_TRIALS, NO_COLLISION_LIMIT, evolution_limits, evolution_trials  # noqa: F401
 from sbotlab.engine.params import count as _count
 from sbotlab.engine.rows import TRAJECTORY_ROWS_PER_CALL as ROWS_PER_CALL
-from sbotlab.engine.rows import padded_rows
+from sbotlab.engine.rows import call_rows
 
 SPACING_RANGE = (25.0, 30.0)  # cm between ring neighbours: the two-robot start distances
 FAR = 1e6  # cm: where a robot's view of itself is put (beyond every sensor's range)
@@ -556,7 +556,7 @@ def _run_all(nets, row_genotype, starts: Starts, w_tree, n_frames: int):
     n_rows = len(starts.keys)
     for start in range(0, n_rows, ROWS_PER_CALL):
         stop = min(start + ROWS_PER_CALL, n_rows)
-        size = padded_rows(stop - start)
+        size = call_rows(stop - start)
         pad = lambda a: np.moveaxis(evaluate._pad(np.moveaxis(a[..., start:stop], -1, 0), size), 0, -1)  # noqa: E731
         res = _run_rows(nets, evaluate._pad(row_genotype[start:stop], size), pad(pos), pad(alpha),
                         evaluate._pad(starts.keys[start:stop], size), w_tree, n_frames)

@@ -29,9 +29,11 @@ def load_workflow_config(path) -> dict:
         raise SystemExit(f"error: workflow config not found: {p}")
     import yaml
 
+    from sbotlab.data.io import read_yaml
+
     try:
         text = p.read_text()
-        loaded = json.loads(text) if p.suffix == ".json" else (yaml.safe_load(text) or {})
+        loaded = json.loads(text) if p.suffix == ".json" else (read_yaml(text) or {})
     except (OSError, ValueError, yaml.YAMLError) as exc:  # JSONDecodeError and UnicodeDecodeError are ValueErrors
         raise SystemExit(f"error: cannot read workflow config {p}: {exc}") from exc
     if not isinstance(loaded, dict):

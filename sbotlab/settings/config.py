@@ -22,6 +22,8 @@ from pathlib import Path
 
 import yaml
 
+from sbotlab.data.io import read_yaml
+
 SCALES = ("test", "quick", "paper")
 # Which controller the stages after selection analyse: the one this build evolves and selects, or the
 # committed reference build's (reference/paper/reference.json), with no evolution or selection run.
@@ -67,7 +69,7 @@ def _typed(value):
         return [_typed(v) for v in value]
     if isinstance(value, str):
         try:
-            parsed = yaml.safe_load(value)
+            parsed = read_yaml(value)
         except yaml.YAMLError:
             return value
         return parsed if isinstance(parsed, (int, float, bool, list)) else value
@@ -81,7 +83,7 @@ def resolve(user_config: dict, scales_dir="config/scales") -> dict:
     if scale not in SCALES:
         raise ConfigError(f"config key 'scale' must be one of {', '.join(SCALES)}; got {scale!r}")
     with open(Path(scales_dir) / f"{scale}.yaml") as fh:
-        return merge(yaml.safe_load(fh), user_config)
+        return merge(read_yaml(fh), user_config)
 
 
 def workflow_config(root=ROOT, overrides: dict | None = None) -> dict:
@@ -89,7 +91,7 @@ def workflow_config(root=ROOT, overrides: dict | None = None) -> dict:
     over its scale's file, checked."""
     root = Path(root)
     with open(root / "config" / "config.yaml") as fh:
-        user = yaml.safe_load(fh) or {}
+        user = read_yaml(fh) or {}
     return check(resolve(merge(user, overrides or {}), scales_dir=root / "config" / "scales"))
 
 
@@ -157,7 +159,7 @@ def build_name(config: dict) -> str:
 
 def _schema() -> dict:
     with open(SCHEMA_PATH) as fh:
-        return yaml.safe_load(fh)
+        return read_yaml(fh)
 
 
 _TYPE_NAMES = {"integer": "an integer", "number": "a number", "boolean": "true or false", "string": "a string",

@@ -43,6 +43,7 @@ import time
 from pathlib import Path
 
 from sbotlab.data import paper
+from sbotlab.data.io import read_yaml
 from sbotlab.engine.rows import computed_rows
 from sbotlab.settings.arguments import UsageError, check_positive
 
@@ -501,12 +502,10 @@ def estimate(scale: str, cores: int = 2, pooled_runs: int | None = None, racing_
              overrides: dict | None = None, measured_from=None, configfile=None) -> dict:
     """The projected cost of a build at ``scale``; ``configfile`` adds a config file on top, as
     ``snakemake --configfile`` does (config/swarm.yaml: the N-robot study)."""
-    import yaml
-
     from sbotlab.settings import config as cfg
     from sbotlab.tools.machine import cpu_model
 
-    extra = yaml.safe_load(Path(configfile).read_text()) or {} if configfile is not None else {}
+    extra = read_yaml(Path(configfile).read_text()) or {} if configfile is not None else {}
     config = cfg.workflow_config(root, cfg.merge(cfg.merge(extra, overrides or {}), {"scale": scale}))
     if pooled_runs is None:
         pooled_runs = default_pooled_runs(config)
