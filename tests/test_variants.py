@@ -216,6 +216,19 @@ def test_the_share_interval_is_exact_and_symmetric_reach():
     assert np.isnan(av.symmetric_reach(levels, [0, 0, 0, 0], [0, 0, 0, 0]))  # nothing succeeds: not reached
 
 
+def test_the_share_interval_is_scipy_s_beta_quantiles_bit_for_bit():
+    """binomial_ci takes scipy.special's inverse incomplete beta (lighter to import): the same bits as
+    scipy.stats.beta.ppf, so every interval in every dataset and chapter is unchanged."""
+    from scipy.stats import beta
+
+    a = (1 - statistics.CI_LEVEL) / 2
+    for n in (1, 2, 3, 4, 10, 20, 36, 100, 1000):
+        for k in sorted({0, 1, n // 3, n // 2, n - 1, n}):
+            lo, hi = statistics.binomial_ci(k, n)
+            assert lo == (0.0 if k == 0 else float(beta.ppf(a, k, n - k + 1))), (k, n)
+            assert hi == (1.0 if k == n else float(beta.ppf(1 - a, k + 1, n - k))), (k, n)
+
+
 def test_paired_tie():
     rng = np.random.default_rng(0)
     chosen = rng.uniform(90, 100, 500)

@@ -66,7 +66,9 @@ def binomial_ci(k: int, n: int, level: float = CI_LEVEL) -> tuple[float, float]:
     study, scalability and the N-robot study all use it.  Exact rather than Wilson's because many
     shares here are of a few runs (k of 2-20) or sit at 0 % or 100 %, where it keeps its coverage.
     """
-    from scipy.stats import beta
+    # beta.ppf(q, a, b) of scipy.stats is betaincinv(a, b, q), bit for bit (tests/test_variants.py); scipy.special
+    # alone imports in half the time, which every chapter that prints a share pays.
+    from scipy.special import betaincinv
 
     k, n = int(k), int(n)
     if n <= 0:
@@ -74,8 +76,8 @@ def binomial_ci(k: int, n: int, level: float = CI_LEVEL) -> tuple[float, float]:
     if not 0 <= k <= n:
         raise ValueError(f"a count of {k} out of {n} is impossible")
     a = (1 - level) / 2
-    lo = 0.0 if k == 0 else float(beta.ppf(a, k, n - k + 1))
-    hi = 1.0 if k == n else float(beta.ppf(1 - a, k + 1, n - k))
+    lo = 0.0 if k == 0 else float(betaincinv(k, n - k + 1, a))
+    hi = 1.0 if k == n else float(betaincinv(k + 1, n - k, 1 - a))
     return lo, hi
 
 

@@ -301,11 +301,15 @@ def _child_cpu() -> float:
 def measure_jobs(repeats: int = 2) -> dict:
     """Wall and CPU seconds of one job of each kind (JOB_SAMPLES): median over ``repeats`` fresh folders."""
     times = {name: [] for name, _ in JOB_SAMPLES}
+    # A job of a fresh build compiles its kernels: the samples run without the persistent compilation cache
+    # (sbotlab.engine._jaxsetup), which a rerun or the test suite may have filled with them.
+    env = {k: v for k, v in os.environ.items() if k != "SBOTLAB_JAX_CACHE"}
     for _ in range(repeats):
         with tempfile.TemporaryDirectory() as tmp:
             for name, args in JOB_SAMPLES:
                 t0, c0 = time.perf_counter(), _child_cpu()
-                subprocess.run([sys.executable, "-m", "sbotlab", *args], cwd=tmp, check=True, capture_output=True)
+                subprocess.run([sys.executable, "-m", "sbotlab", *args], cwd=tmp, check=True, capture_output=True,
+                               env=env)
                 times[name].append((time.perf_counter() - t0, _child_cpu() - c0))
     out = {}
     for name, ts in times.items():
