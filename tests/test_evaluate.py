@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from sbotlab.engine import ctrnn, evaluate, orientations
+from sbotlab.engine import ctrnn, evaluate, orientations, rows
 
 FIELDS = ("F", "A", "C", "S", "d_rr", "n_collisions", "n_contacts", "gripped", "gripper", "end_step", "gs_steps")
 TRACES = ("pos", "heading", "aperture", "y", "inputs", "outputs", "collision", "contact", "active")
@@ -107,6 +107,33 @@ def test_trial_keys_do_not_depend_on_the_batch():
     assert len(np.unique(full.key, axis=0)) == len(full)
     other = evaluate.make_trials(5, orientations.duplets(4), 4, stream=(1,))
     assert not np.array_equal(other.key, full.key)
+
+
+def test_each_trial_s_key_is_the_documented_fold_of_seed_stream_duplet_and_repeat():
+    """make_trials computes its keys in one padded call (rows.call_rows); each is still jax.random's own
+    fold of (seed, *stream, duplet, repeat), split into (distance, run) keys, trial by trial."""
+    import jax
+
+    duplets = orientations.duplets(4)
+    t = evaluate.make_trials(9, duplets, 3, stream=(2, 7), distance_range=(5.0, 25.0))
+    assert len(t) == 30 and rows.call_rows(len(t)) == 64  # padded: 34 rows computed for nothing
+    for i in (0, 1, 13, 29):
+        k = jax.random.fold_in(jax.random.fold_in(jax.random.key(9), 2), 7)
+        k = jax.random.fold_in(jax.random.fold_in(k, int(t.duplet[i])), int(t.repeat[i]))
+        dist_key, sim_key = jax.random.split(k)
+        np.testing.assert_array_equal(t.key[i], np.asarray(jax.random.key_data(sim_key), np.uint32))
+        assert t.distance[i] == 5.0 + 20.0 * float(jax.random.uniform(dist_key, ()))
+        assert (t.alpha[i], t.beta[i]) == tuple(duplets[t.duplet[i]])
+
+
+def test_compiled_call_sizes_are_few_powers_of_two():
+    sizes = {rows.call_rows(n) for n in range(1, rows.TRAJECTORY_ROWS_PER_CALL + 1)}
+    assert sizes == {64, 128, 256, 512}  # four compilations serve every trajectory call
+    for n in (1, 63, 64, 65, 300, 512, 513, 4000):
+        c = rows.call_rows(n)
+        assert c >= n and c % rows.PAD_MULTIPLE == 0 and c & (c - 1) == 0, n
+    # the estimator counts what the calls compute: full calls, then the last one padded
+    assert rows.computed_rows(1100) == 2 * 512 + 128 and rows.computed_rows(1024) == 1024
 
 
 def test_batch_invariance(genotypes, trials):
