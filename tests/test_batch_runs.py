@@ -1,6 +1,4 @@
 """Batched runs (evolution.batch_runs): R runs evolved as one program equal each run evolved alone, bitwise."""
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -108,8 +106,7 @@ def test_batched_job_killed_and_resumed_equals_separate_runs(tmp_path, when):
     assert not list(tmp_path.glob(".*.tmp")), "the resumed job clears the killed attempt's temporaries"
 
 
-@pytest.mark.slow  # a pipeline command in its own process
-@pytest.mark.parametrize(
+@pytest.mark.parametrize(  # in the test's process: the command ``python -m sbotlab evolve`` runs
     "args, message",
     [
         (["--seed", "1", "2", "--out", "a.nc"], "2 seed(s) need as many --out files"),
@@ -118,11 +115,14 @@ def test_batched_job_killed_and_resumed_equals_separate_runs(tmp_path, when):
         (["--seed", "1", "2", "--out", "a.nc", "b.nc", "--checkpoint", "c.nc"], "and --checkpoint files"),
     ],
 )
-def test_cli_refuses_a_batch_that_does_not_fit_together(tmp_path, args, message):
-    proc = subprocess.run([sys.executable, "-m", "sbotlab", "evolve", "--generations=1", *args], cwd=tmp_path,
-                          capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 2, proc.stderr
-    assert message in proc.stderr
+def test_cli_refuses_a_batch_that_does_not_fit_together(tmp_path, capsys, monkeypatch, args, message):
+    from sbotlab import cli
+
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["evolve", "--generations=1", *args])
+    assert exc.value.code == 2
+    assert message in capsys.readouterr().err
     assert not list(tmp_path.glob("*.nc"))
 
 

@@ -217,7 +217,8 @@ def test_checkpoint_of_other_config_is_refused(tmp_path):
         evolve.evolve(other, out, ckpt, log=lambda s: None)
 
 
-@pytest.mark.slow  # a pipeline command in its own process
+# The refusals run in the test's process (the command is the same function ``python -m sbotlab`` calls; the
+# unwritable-output test below runs the process): a process of its own spent about 2.5 CPU-s importing JAX.
 @pytest.mark.parametrize(
     "args, message",
     [
@@ -230,11 +231,14 @@ def test_checkpoint_of_other_config_is_refused(tmp_path):
         (["--noise-scale=-1"], "noise_scale"),
     ],
 )
-def test_cli_bad_values_exit_2(tmp_path, args, message):
-    proc = _cli("evolve", "--seed=1", f"--out={tmp_path / 'x.nc'}", *args)
-    out = proc.communicate(timeout=120)[0]
-    assert proc.returncode == 2, out
-    assert message in out
+def test_cli_bad_values_exit_2(tmp_path, capsys, args, message):
+    from sbotlab import cli
+
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["evolve", "--seed=1", f"--out={tmp_path / 'x.nc'}", *args])
+    assert exc.value.code == 2
+    assert message in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())
 
 
 @pytest.mark.slow  # a pipeline command in its own process
