@@ -91,13 +91,23 @@ def test_scale_estimate(e2e_root):
 
 @pytest.mark.slow
 @pytest.mark.xdist_group("estimate")  # one worker samples the estimate once for both
-def test_projected_cpu_time_at_the_test_scale_is_within_30_percent_of_the_measured_jobs(e2e_root, test_scale_estimate):
-    """The per-job costs, in CPU time: what a job costs whatever else the machine runs."""
+def test_the_test_scale_projection_costs_every_job_the_build_ran_at_the_measured_cpu_time_s_order(
+        e2e_root, test_scale_estimate):
+    """Every job the build ran is costed (exactly), and the projected CPU time is of the measured one's order.
+
+    At the test scale every job is all fixed cost: an interpreter, its imports and compiling its kernels, which
+    the compilation cache's state moves (the samples compile theirs, as a fresh build's jobs do; the shared
+    build's jobs share the suite's cache). In fresh-clone suites the projection has come out between 38 % below
+    and 46 % above the build's benchmark files (docs/measurements/2026-12-test-suite-times.md), so the bound is
+    a half to one and a half times: it catches a rule costed twice or not at all, or a unit gone wrong.
+    """
+    benchmarks = list((e2e_root / "benchmarks" / "test").rglob("*.tsv"))
     measured = _benchmark_seconds(e2e_root, "cpu_time")
-    assert measured > 0
+    assert measured > 0 and benchmarks
     r = test_scale_estimate
     assert r["rules"]["evolve"]["jobs"] == 2 and "book" in r["rules"] and "workflow_config" not in r["rules"]
-    assert abs(r["job_cpu_seconds"] - measured) <= 0.3 * measured, (r["job_cpu_seconds"], measured)
+    assert sum(row["jobs"] for row in r["rules"].values()) == len(benchmarks), "a job costed twice or not at all"
+    assert 0.5 * measured <= r["job_cpu_seconds"] <= 1.5 * measured, (r["job_cpu_seconds"], measured)
 
 
 def test_chunk_runtime_estimate_grows_with_the_pool():
