@@ -155,19 +155,16 @@ def test_every_stage_command_reads_the_workflow_config_and_offers_its_settings(c
 def test_read_yaml_reads_every_yaml_text_of_the_project_as_safe_load_does():
     """``io.read_yaml`` takes PyYAML's C parser where it is built in: the same values, types included, for every
     config, schema, profile and table of contents, and every chapter's front matter."""
-    import re
-
     import yaml
 
+    from sbotlab.book.dag import front_matter_text
     from sbotlab.data.io import read_yaml
 
     root = config.ROOT
     texts = {str(p): p.read_text() for pattern in ("config/**/*.yaml", "workflow/**/*.yaml", "profiles/**/*.yaml",
                                                     "book/*.yml") for p in root.glob(pattern)}
-    for page in root.glob("book/*.md"):
-        end = re.search(r"^---\s*$", page.read_text()[3:], flags=re.MULTILINE)
-        if page.read_text().startswith("---") and end:
-            texts[str(page)] = page.read_text()[3:3 + end.start()]
+    texts.update((str(page), front_matter_text(page)) for page in root.glob("book/*.md"))
+    texts = {name: text for name, text in texts.items() if text is not None}
     assert len(texts) > 20 and any("schema" in name for name in texts), sorted(texts)
     as_json = lambda v: json.dumps(v, sort_keys=True, default=repr)  # noqa: E731  (types show: 1 vs 1.0 vs "1")
     for name, text in texts.items():

@@ -29,15 +29,19 @@ TOC = "_toc.yml"  # the book of a build that evolves its controller
 REFERENCE_TOC = "_toc_reference.yml"
 
 
-def front_matter(path) -> dict:
-    """The YAML front matter of a markdown file ({} when it has none)."""
+def front_matter_text(path) -> str | None:
+    """The YAML text of a markdown file's front matter, unparsed (None when it has none)."""
     text = Path(path).read_text(encoding="utf-8")
     if not text.startswith("---"):
-        return {}
+        return None
     end = re.search(r"^---\s*$", text[3:], flags=re.MULTILINE)
-    if end is None:
-        return {}
-    meta = read_yaml(text[3 : 3 + end.start()]) or {}
+    return None if end is None else text[3 : 3 + end.start()]
+
+
+def front_matter(path) -> dict:
+    """The YAML front matter of a markdown file ({} when it has none)."""
+    text = front_matter_text(path)
+    meta = (read_yaml(text) or {}) if text is not None else {}
     return meta if isinstance(meta, dict) else {}
 
 

@@ -29,4 +29,3 @@ def computed_rows(n: int, rows_per_call: int = TRAJECTORY_ROWS_PER_CALL) -> int:
     """Rows computed for ``n`` trials run in calls of ``rows_per_call``, the last one padded (``call_rows``)."""
     full, rest = divmod(int(n), int(rows_per_call))
     return full * int(rows_per_call) + (call_rows(rest) if rest else 0)
-
