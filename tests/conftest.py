@@ -25,6 +25,10 @@ REPO = Path(__file__).resolve().parents[1]
 # imported, which is after this file) and for the processes they start: a second run of the suite, or
 # of part of it, loads the kernels the first one compiled.
 os.environ.setdefault("SBOTLAB_JAX_CACHE", str(REPO / ".cache" / "jax"))
+# The processes the suite starts (a few hundred: builds, jobs, commands) import sbotlab from copies of the
+# project; where PYTHONDONTWRITEBYTECODE is set, each would compile its modules from source again (about
+# 0.15 CPU-s), so they keep their bytecode (in __pycache__, which git ignores).
+os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
 _RUNNING: dict = {}  # the test being set up or run
 
 

@@ -69,6 +69,58 @@ def test_projection_adds_jobs_and_spreads_them_over_the_cores():
     assert p["job_seconds"] == pytest.approx(6 * evolve + 3.0 + 4.0 + 15.0)
 
 
+def _units(**changed) -> dict:
+    """A complete set of unit costs, as ``sbotlab estimate --measure-only --json`` writes it."""
+    unit = {"s_per_trial_step": 2e-7, "cpu_s_per_trial_step": 1e-7, "ns_per_executed_trial_step": 150.0,
+            "compile_s": 1.5, "mean_trial_steps": 200.0,
+            **{f"{k}_s": 2.0 for k in estimate.UNIT_COST_KINDS}, **{f"{k}_cpu_s": 1.0 for k in estimate.UNIT_COST_KINDS}}
+    return {**unit, **changed}
+
+
+def test_the_unit_costs_job_is_costed_at_what_measuring_them_took():
+    unit = _units(unit_costs_s=30.0, unit_costs_cpu_s=25.0)
+    jobs = {"book_unit_costs": 1, "book_engine_speed": 1}
+    p = estimate.project(_config("quick"), jobs, unit, 2, 1, 1.0)["rules"]
+    assert p["book_unit_costs"]["kind"] == "unit_costs" and p["book_unit_costs"]["seconds_per_job"] == 30.0
+    assert p["book_engine_speed"]["kind"] == "engine_job"
+    at_cpu = estimate.project(_config("quick"), jobs, estimate.cpu_unit(unit), 2, 1, 1.0)["rules"]
+    assert at_cpu["book_unit_costs"]["seconds_per_job"] == 25.0
+
+
+def test_unit_costs_round_trip_and_a_damaged_file_is_refused_naming_what_is_wrong(tmp_path):
+    import json
+
+    good = tmp_path / "unit_costs.json"
+    good.write_text(json.dumps(_units()))
+    assert estimate.load_units(good) == _units()
+    for name, text, words in [("text.json", "not json", ["text.json", "not a file of unit costs"]),
+                              ("list.json", "[1, 2]", ["list.json", "compile_s"]),
+                              ("short.json", json.dumps({k: v for k, v in _units().items() if k != "notebook_cpu_s"}),
+                               ["short.json", "notebook_cpu_s"]),
+                              ("word.json", json.dumps(_units(unit_costs_s="fast")), ["word.json", "unit_costs_s"])]:
+        (tmp_path / name).write_text(text)
+        with pytest.raises(ValueError) as exc:
+            estimate.load_units(tmp_path / name)
+        assert all(w in str(exc.value) for w in words), str(exc.value)
+        assert "--measure-only" in str(exc.value)
+    with pytest.raises(ValueError, match="missing.json"):
+        estimate.load_units(tmp_path / "missing.json")
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--measure-only", "--unit-costs", "u.json"], "give one of them"),
+    (["--unit-costs", "nowhere.json"], "--unit-costs: nowhere.json"),
+])
+def test_the_estimate_command_refuses_unit_costs_it_cannot_use(tmp_path, capsys, monkeypatch, args, message):
+    from sbotlab import cli
+
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["estimate", *args])
+    assert exc.value.code == 2
+    assert message in capsys.readouterr().err
+
+
 def test_batched_runs_are_one_job_of_all_runs_trials():
     paper = _config("paper")
     assert estimate.job_trials("evolve_runs", paper, 4, 1.0) == 20 * estimate.job_trials("evolve", paper, 4, 1.0)
@@ -86,11 +138,12 @@ def _benchmark_seconds(root: Path, column: str = "s") -> float:
 
 @pytest.fixture(scope="module")
 def test_scale_estimate(e2e_root):
-    return estimate.estimate("test", cores=2, root=e2e_root)
+    """The test scale projected from the unit costs that the build's own ``book_unit_costs`` job measured."""
+    return estimate.estimate("test", cores=2, root=e2e_root,
+                             unit=estimate.load_units(e2e_root / "data" / "test" / "unit_costs.json"))
 
 
 @pytest.mark.slow
-@pytest.mark.xdist_group("estimate")  # one worker samples the estimate once for both
 def test_the_test_scale_projection_costs_every_job_the_build_ran_at_the_measured_cpu_time_s_order(
         e2e_root, test_scale_estimate):
     """Every job the build ran is costed (exactly), and the projected CPU time is of the measured one's order.
@@ -263,8 +316,7 @@ def test_the_estimate_against_a_build_is_per_rule_and_calls_a_rule_off_beyond_30
     rules = {"benchmarks/test/evolve/run1.tsv": "evolve", "benchmarks/test/evolve/run2.tsv": "evolve",
              "benchmarks/test/posteval/posteval.tsv": "posteval"}
     unit = {"cpu_s_per_trial_step": 1e-7, "s_per_trial_step": 1e-7, "mean_trial_steps": 100.0,
-            **{f"{k}_cpu_s": 1.0 for k in ("engine_job", "data_job", "figure_job", "notebook")},
-            **{f"{k}_s": 1.0 for k in ("engine_job", "data_job", "figure_job", "notebook")}}
+            **{f"{k}_cpu_s": 1.0 for k in estimate.UNIT_COST_KINDS}, **{f"{k}_s": 1.0 for k in estimate.UNIT_COST_KINDS}}
     test = _config("test")
     df = estimate.versus_build(bench, test, unit, root=tmp_path, rules=rules).set_index("rule")
     ev = test["evolution"]

@@ -348,3 +348,51 @@ def test_a_schema_error_is_one_line_with_key_value_and_rule():
     assert "\n" not in message and len(message) < 400, message
     assert 'selection.method = "fastest": must be one of racing, exhaustive' in message
     assert 'noise.levels[0] = "x": must be a number >= 0' in message
+
+
+# Configs the workflow refuses, as given on Snakemake's command line: a list of --config entries, or the text of
+# a YAML file given after config/config.yaml with --configfile (a list of levels needs one); what the message names.
+BAD_CONFIGS = [
+    (["scale=bogus"], ["scale", "bogus"]),
+    (["scale=test", "bogus_key=1"], ["bogus_key"]),
+    (["scale=test", "evolution={generations: -5}"], ["generations", "-5"]),
+    ("noise: {levels: [0.0, -0.1], trials: 10, seed: 1}", ["levels", "-0.1"]),
+    ("evolution: {mutation_rate: 1.5}", ["mutation_rate", "1.5"]),
+    (["scale=test", "posteval={theta_n: 8, trials_per_duplet: 0, seed: 1}"], ["trials_per_duplet"]),
+    # cross-field checks (sbotlab.settings.config.check)
+    ("noise: {levels: [0.0, 0.1, 0.1], trials: 10, seed: 1}", ["noise.levels", "0.1"]),
+    (["scale=test", "selection={first_generation: 6}"], ["selection.first_generation", "evolution.generations"]),
+    (["scale=test", "evolution={population: 90}"], ["evolution.population", "90", "n_parents x"]),
+    ("evolution: {mutation_sigma: .inf}", ["evolution.mutation_sigma", "finite"]),
+]
+
+
+def snakemake_config(override) -> dict:
+    """The ``config`` Snakemake gives the Snakefile for ``override`` (as in BAD_CONFIGS), merged by Snakemake's own
+    functions: config/config.yaml, then the YAML text's file or the --config entries on top."""
+    from snakemake.cli import parse_config
+    from snakemake.common.configfile import load_configfile
+    from snakemake.utils import update_config
+
+    cfg = load_configfile(str(config.ROOT / "config" / "config.yaml"))
+    if isinstance(override, str):
+        update_config(cfg, io.read_yaml(override))
+    else:
+        update_config(cfg, parse_config(override))
+    return cfg
+
+
+@pytest.mark.parametrize("override, names", BAD_CONFIGS)
+def test_a_bad_config_is_refused_naming_key_and_value(override, names):
+    """What the Snakefile runs on Snakemake's config before any job (workflow/rules/common.smk); that it stops
+    the workflow there is tested with Snakemake itself (test_workflow.py::test_invalid_config_stops_before_any_job)."""
+    with pytest.raises(config.ConfigError) as info:
+        config.checked(snakemake_config(override), scales_dir=config.ROOT / "config" / "scales")
+    for name in names:
+        assert name in str(info.value), f"{name!r} not named in: {info.value}"
+
+
+def test_the_good_configs_pass():
+    for override in (["scale=test"], ["scale=quick", "noise={trials: 65}"], "scale: paper\nnoise: {levels: [0.0, 0.1]}"):
+        cfg = config.checked(snakemake_config(override), scales_dir=config.ROOT / "config" / "scales")
+        assert cfg["scale"] in ("test", "quick", "paper") and cfg["evolution"]["generations"] >= 1

@@ -1,5 +1,6 @@
 """`chosen: reference`: the stages after selection analyse the committed reference controller, with no evolution."""
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -10,7 +11,7 @@ from sbotlab.book import dag as book_dag, reference
 from sbotlab.data import contracts
 from sbotlab.settings import config
 from sbotlab.tools import reproducibility
-from sbotlab.tools.estimate import snakemake_jobs
+from sbotlab.tools import estimate
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -61,17 +62,22 @@ def test_the_stages_after_selection_run_on_the_reference_controller(e2e_root, tm
         np.float32)]
     record.write_text(json.dumps(rec))
     args = ("--config", "scale=test", "chosen=reference")
-    # The whole DAG, book and figures included, plans no evolution and no selection job ...
-    planned = snakemake_jobs("test", root, extra=("chosen=reference",))
-    assert {"posteval", "robot_tests", "figure", "book"} <= set(planned), planned
+    # The whole DAG, book and figures included, plans no evolution and no selection job, and every job it
+    # plans reads this build's folders only, so every stage after selection analyses the reference controller ...
+    plan = estimate._dry_run(root, *args)
+    planned = set(re.findall(r"^(?:local)?rule (\w+):$", plan, re.M))
+    assert {"posteval", "snapshots", "noise_sweep", "traces", "robot_tests", "scalability", "role_map", "figure",
+            "book"} <= set(planned), planned
     assert not {r for r in planned if "evolve" in r or r.startswith("select")}, planned
-    # ... and running its datasets and two of its chapters is enough to check what they analyse (the figures and
-    # the other chapters are those of every build, which the shared test-scale build makes).
+    inputs = {f for line in re.findall(r"^    input: (.*)$", plan, re.M) for f in line.split(", ")}
+    assert any(f == "data/test-reference/selection.nc" for f in inputs), sorted(inputs)
+    assert not {f for f in inputs if f.split("/")[0] in ("data", "figures") and f.split("/")[1] != "test-reference"}
+    # ... and two of its chapters, with the datasets they read, run on it (the other stages' rules are those of
+    # every build, which the shared test-scale build runs).
     data, executed = root / "data" / "test-reference", root / "book" / "_executed" / "test-reference"
-    datasets = ("posteval.nc", "snapshots.nc", "noise_sweep.nc", "phases.nc", "robot_tests.nc", "scalability.nc",
-                "role_map.nc")
-    snakemake(root, "--cores", "2", *[f"data/test-reference/{name}" for name in datasets],
-              f"{executed.relative_to(root)}/reference.ipynb", f"{executed.relative_to(root)}/posteval.ipynb", *args)
+    datasets = ("selection.nc", "posteval.nc", "role_map.nc")
+    snakemake(root, "--cores", "2", f"{executed.relative_to(root)}/reference.ipynb",
+              f"{executed.relative_to(root)}/posteval.ipynb", *args)
     sel = contracts.load_selection(data / "selection.nc")
     assert np.array_equal(contracts.chosen_genotype(sel).astype(np.float32), reference.genotype(rec))
     # The post-evaluation ran on that genotype: a sample of its trials re-run from it is bitwise the same.

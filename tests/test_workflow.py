@@ -21,19 +21,12 @@ def clone(tmp_path_factory) -> Path:
 
 
 @pytest.mark.parametrize(
+    # a schema error as --config entries, a cross-field one in a config file; every refusal's message is
+    # tested in-process (test_faults.py::test_a_bad_config_is_refused_naming_key_and_value)
     "override, names",
     [
-        (["scale=bogus"], ["scale", "bogus"]),
-        (["scale=test", "bogus_key=1"], ["bogus_key"]),
         (["scale=test", "evolution={generations: -5}"], ["generations", "-5"]),
-        ("noise: {levels: [0.0, -0.1], trials: 10, seed: 1}", ["levels", "-0.1"]),
-        ("evolution: {mutation_rate: 1.5}", ["mutation_rate", "1.5"]),
-        (["scale=test", "posteval={theta_n: 8, trials_per_duplet: 0, seed: 1}"], ["trials_per_duplet"]),
-        # cross-field checks (sbotlab.settings.config.check), also before any job
         ("noise: {levels: [0.0, 0.1, 0.1], trials: 10, seed: 1}", ["noise.levels", "0.1"]),
-        (["scale=test", "selection={first_generation: 6}"], ["selection.first_generation", "evolution.generations"]),
-        (["scale=test", "evolution={population: 90}"], ["evolution.population", "90", "n_parents x"]),
-        ("evolution: {mutation_sigma: .inf}", ["evolution.mutation_sigma", "finite"]),
     ],
 )
 def test_invalid_config_stops_before_any_job(clone, tmp_path, override, names):
@@ -92,13 +85,13 @@ def test_every_job_has_its_conda_environment(clone):
 
 
 def test_scales_write_to_their_own_folders(clone):
+    planned = {}
     for scale in ("test", "quick", "paper"):
-        proc = snakemake(clone, "-n", "--cores", "1", "--config", f"scale={scale}", timeout=120)
-        assert f"data/{scale}/runs/run1.nc" in proc.stdout
+        planned[scale] = snakemake(clone, "-n", "--cores", "1", "--config", f"scale={scale}", timeout=120).stdout
+        assert f"data/{scale}/runs/run1.nc" in planned[scale]
         other = {"test", "quick", "paper"} - {scale}
-        assert not any(f"data/{o}/" in proc.stdout for o in other)
-    paper = snakemake(clone, "-n", "--cores", "1", "--config", "scale=paper", timeout=120).stdout
-    assert "data/paper/runs/run20.nc" in paper and "run21.nc" not in paper
+        assert not any(f"data/{o}/" in planned[scale] for o in other)
+    assert "data/paper/runs/run20.nc" in planned["paper"] and "run21.nc" not in planned["paper"]
 
 
 def test_the_datasets_target_plans_every_dataset_and_no_figure_or_book(clone):

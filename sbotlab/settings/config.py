@@ -86,6 +86,12 @@ def resolve(user_config: dict, scales_dir="config/scales") -> dict:
         return merge(read_yaml(fh), user_config)
 
 
+def checked(user_config: dict, scales_dir="config/scales") -> dict:
+    """The config the workflow runs on: Snakemake's ``config`` resolved over its scale's file, then checked
+    against the schema and across fields (before any job starts); ConfigError naming every problem."""
+    return check(validate(resolve(user_config, scales_dir=scales_dir)))
+
+
 def workflow_config(root=ROOT, overrides: dict | None = None) -> dict:
     """The config a plain ``snakemake`` in ``root`` resolves: config/config.yaml (with ``overrides`` on top)
     over its scale's file, checked."""

@@ -14,6 +14,10 @@ The estimate multiplies measured unit costs by the work each job does:
 - the execution of one book chapter (a Jupyter kernel running a minimal
   notebook through ``python -m sbotlab.cli.book execute``), measured in a subprocess.
 
+``--measure-only --json`` prints these unit costs alone, and ``--unit-costs FILE`` projects from such a
+file instead of measuring: a build measures them once (rule ``book_unit_costs``,
+``data/<build>/unit_costs.json``), for its Performance chapter.
+
 The jobs come from Snakemake's own dry run of the scale (``--forceall -n``),
 so every rule is counted as often as it runs; a reconstruction variant's
 rule (``variant_*``) costs what the rule it reuses costs.  A job of an
@@ -329,6 +333,41 @@ def measure_notebook(root=".") -> tuple[float, float]:
         return time.perf_counter() - t0, _child_cpu() - c0
 
 
+# What measuring the unit costs costs: the rule that measures them once per build (the Performance chapter's).
+UNIT_COSTS_RULE = "book_unit_costs"
+UNIT_COST_KINDS = ("engine_job", "data_job", "figure_job", "notebook", "unit_costs")
+
+
+def measure_units(root=".") -> dict:
+    """Every unit cost the projection multiplies, measured now: the engine, a job of each kind, a chapter, and
+    what measuring them took (``unit_costs_s``, ``unit_costs_cpu_s``: the cost of the rule that does it)."""
+    t0, c0 = time.perf_counter(), time.process_time() + _child_cpu()
+    notebook_s, notebook_cpu_s = measure_notebook(root)
+    unit = {**measure_engine(), **measure_jobs(), "notebook_s": notebook_s, "notebook_cpu_s": notebook_cpu_s}
+    unit["unit_costs_s"] = time.perf_counter() - t0
+    unit["unit_costs_cpu_s"] = time.process_time() + _child_cpu() - c0
+    return unit
+
+
+_UNIT_KEYS = ("s_per_trial_step", "cpu_s_per_trial_step", "ns_per_executed_trial_step", "compile_s",
+              "mean_trial_steps", *(f"{k}{cpu}_s" for k in UNIT_COST_KINDS for cpu in ("", "_cpu")))
+
+
+def load_units(path) -> dict:
+    """Unit costs written by ``sbotlab estimate --measure-only --json`` (a build's ``unit_costs.json``)."""
+    path = Path(path)
+    try:
+        unit = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"{path}: not a file of unit costs ({exc}); remake it with `sbotlab estimate "
+                         "--measure-only --json`") from exc
+    missing = [k for k in _UNIT_KEYS if not isinstance(unit.get(k) if isinstance(unit, dict) else None, (int, float))]
+    if missing:
+        raise ValueError(f"{path}: unit costs without {', '.join(missing)}; remake it with `sbotlab estimate "
+                         "--measure-only --json`")
+    return unit
+
+
 def racing_fraction_from(path) -> float | None:
     """Member-trials run / member-trials exhaustive, from a raced selection.nc or chunk; None if not raced."""
     import xarray as xr
@@ -409,6 +448,8 @@ def trial_length(rule: str, config: dict, unit: dict) -> float:
 
 def job_kind(rule: str) -> str:
     rule = base_rule(rule)
+    if rule == UNIT_COSTS_RULE:
+        return "unit_costs"
     if rule in NOTEBOOK_RULES:
         return "notebook"
     if rule in ENGINE_RULES:
@@ -441,7 +482,7 @@ def project(config: dict, jobs: dict, unit: dict, cores: int, pooled_runs: int, 
 def cpu_unit(unit: dict) -> dict:
     """The unit costs in CPU seconds: the engine and every job kind with the cores to themselves."""
     return {**unit, "s_per_trial_step": unit["cpu_s_per_trial_step"],
-            **{f"{k}_s": unit[f"{k}_cpu_s"] for k in ("engine_job", "data_job", "figure_job", "notebook")}}
+            **{f"{k}_s": unit[f"{k}_cpu_s"] for k in UNIT_COST_KINDS}}
 
 
 def benchmark_rules(root=".", extra=()) -> dict[str, str]:
@@ -503,9 +544,10 @@ def _hours(s: float) -> str:
 
 
 def estimate(scale: str, cores: int = 2, pooled_runs: int | None = None, racing_from=None, root=".",
-             overrides: dict | None = None, measured_from=None, configfile=None) -> dict:
+             overrides: dict | None = None, measured_from=None, configfile=None, unit: dict | None = None) -> dict:
     """The projected cost of a build at ``scale``; ``configfile`` adds a config file on top, as
-    ``snakemake --configfile`` does (config/swarm.yaml: the N-robot study)."""
+    ``snakemake --configfile`` does (config/swarm.yaml: the N-robot study).  ``unit``: unit costs measured
+    earlier (:func:`load_units`); without it they are measured now (:func:`measure_units`)."""
     from sbotlab.settings import config as cfg
     from sbotlab.tools.machine import cpu_model
 
@@ -518,8 +560,7 @@ def estimate(scale: str, cores: int = 2, pooled_runs: int | None = None, racing_
         f = racing_fraction_from(racing_from)
         if f is not None:
             fraction, source = f, f"racing ran {f:.1%} of the exhaustive member-trials in {_shown(racing_from, root)}"
-    notebook_s, notebook_cpu_s = measure_notebook(root)
-    unit = {**measure_engine(), **measure_jobs(), "notebook_s": notebook_s, "notebook_cpu_s": notebook_cpu_s}
+    unit = {**(measure_units(root) if unit is None else unit)}
     unit["measured_lengths"] = {} if measured_from is None else measured_lengths(measured_from, config)
     lengths_source = (f"trial lengths measured in {_shown(measured_from, root)}: "
                       + ", ".join(f"{k} {v:.0f} steps" for k, v in unit["measured_lengths"].items())
@@ -543,15 +584,19 @@ def estimate(scale: str, cores: int = 2, pooled_runs: int | None = None, racing_
     return result
 
 
+def format_units(u: dict) -> str:
+    return (f"measured: {u['ns_per_executed_trial_step']:.0f} ns per executed trial-step, mean trial "
+            f"{u['mean_trial_steps']:.0f} steps, compilation {u['compile_s']:.1f} s; one job (wall / CPU): "
+            f"engine {u['engine_job_s']:.1f} / {u['engine_job_cpu_s']:.1f} s, figure {u['figure_job_s']:.1f} / "
+            f"{u['figure_job_cpu_s']:.1f} s, data {u['data_job_s']:.1f} / {u['data_job_cpu_s']:.1f} s, "
+            f"book chapter {u['notebook_s']:.1f} / {u['notebook_cpu_s']:.1f} s; measuring them took "
+            f"{u['unit_costs_s']:.1f} / {u['unit_costs_cpu_s']:.1f} s")
+
+
 def format_estimate(r: dict) -> str:
-    u = r["unit"]
     lines = [
         f"scale {r['scale']} on {r['cores']} cores ({r['cpu']})",
-        f"measured: {u['ns_per_executed_trial_step']:.0f} ns per executed trial-step, mean trial "
-        f"{u['mean_trial_steps']:.0f} steps, compilation {u['compile_s']:.1f} s; one job (wall / CPU): "
-        f"engine {u['engine_job_s']:.1f} / {u['engine_job_cpu_s']:.1f} s, figure {u['figure_job_s']:.1f} / "
-        f"{u['figure_job_cpu_s']:.1f} s, data {u['data_job_s']:.1f} / {u['data_job_cpu_s']:.1f} s, "
-        f"book chapter {u['notebook_s']:.1f} / {u['notebook_cpu_s']:.1f} s",
+        format_units(r["unit"]),
         f"selection pool from {r['pooled_runs']} run(s); {r['racing_source']}",
         r["lengths_source"],
         "",
@@ -564,7 +609,7 @@ def format_estimate(r: dict) -> str:
         f"projected wall time: {_hours(r['wall_s'])} (selection.method: {r['selection_method']}); "
         f"with exhaustive selection: {_hours(r['wall_s_exhaustive'])}; "
         f"job time in all {_hours(r['job_seconds'])}",
-        f"at CPU times ({u['cpu_s_per_trial_step'] * 1e9:.0f} ns per trial-step, i.e. cores not "
+        f"at CPU times ({r['unit']['cpu_s_per_trial_step'] * 1e9:.0f} ns per trial-step, i.e. cores not "
         f"shared with other work): {_hours(r['wall_s_engine_cpu'])}; exhaustive {_hours(r['wall_s_exhaustive_engine_cpu'])}; "
         f"CPU time of all jobs {_hours(r['job_cpu_seconds'])}",
     ]
@@ -583,6 +628,12 @@ def estimate_arguments(p):
                         "post-evaluation, noise sweep and phase trials give the trials' mean lengths")
     p.add_argument("--configfile", default=None, metavar="YAML",
                    help="a config file on top of the scale's, as snakemake --configfile (config/swarm.yaml)")
+    p.add_argument("--measure-only", action="store_true",
+                   help="measure the unit costs and print them, with no projection (with --json: the file "
+                        "--unit-costs reads)")
+    p.add_argument("--unit-costs", default=None, metavar="JSON",
+                   help="unit costs measured earlier (--measure-only --json; a build's data/<build>/unit_costs.json) "
+                        "instead of measuring them now")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     return run_estimate
 
@@ -597,7 +648,17 @@ def run_estimate(args) -> int:
         raise UsageError(f"--measured-from: no such folder: {args.measured_from}")
     if args.configfile is not None and not Path(args.configfile).is_file():
         raise UsageError(f"--configfile: no such file: {args.configfile}")
+    if args.measure_only and args.unit_costs is not None:
+        raise UsageError("--measure-only measures the unit costs that --unit-costs would read: give one of them")
+    if args.measure_only:
+        unit = measure_units()
+        print(json.dumps(unit) if args.json else format_units(unit))
+        return 0
+    try:
+        unit = None if args.unit_costs is None else load_units(args.unit_costs)
+    except ValueError as exc:
+        raise UsageError(f"--unit-costs: {exc}") from exc
     r = estimate(args.scale, args.cores, args.pooled_runs, args.racing_from, measured_from=args.measured_from,
-                 configfile=args.configfile)
+                 configfile=args.configfile, unit=unit)
     print(json.dumps(r) if args.json else format_estimate(r))
     return 0

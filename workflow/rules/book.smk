@@ -46,6 +46,26 @@ if CHOSEN == "evolved":
         shell:
             "{params.python} -m sbotlab.tools.bench --json {params.size} > {output}.tmp 2> {log} && mv {output}.tmp {output}"
 
+    # The estimator's unit costs (the engine, a job of each kind, a chapter), measured once per build: the
+    # Performance chapter projects every scale from them, and the tests compare them with this build's jobs.
+    rule book_unit_costs:
+        output:
+            f"{DATA}/unit_costs.json",
+        log:
+            f"{LOGS}/book/unit_costs.log",
+        benchmark:
+            f"{BENCH}/book/unit_costs.tsv"
+        params:
+            python=PYTHON,
+        threads: 1
+        conda:
+            conda_env
+        resources:
+            runtime=20,
+            mem_mb=2000,
+        shell:
+            "{params.python} -m sbotlab estimate --measure-only --json > {output}.tmp 2> {log} && mv {output}.tmp {output}"
+
 
 rule book_notebook:
     input:

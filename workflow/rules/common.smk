@@ -17,9 +17,8 @@ from snakemake.exceptions import WorkflowError
 from sbotlab.settings.config import BATCH_EVOLUTION_KEYS
 from sbotlab.settings.config import build_name
 from sbotlab.settings.config import chosen as chosen_controller
-from sbotlab.settings.config import check as check_config
+from sbotlab.settings.config import checked as checked_config
 from sbotlab.settings.config import checkpoint_tag
-from sbotlab.settings.config import resolve as resolve_config
 from sbotlab.settings.config import validate as validate_config
 from sbotlab.tools.datacheck import workflow_stop
 from sbotlab.tools.estimate import job_runtime_minutes
@@ -28,11 +27,11 @@ from sbotlab.plots import figures as _figures
 from sbotlab.book import reference as _reference
 from sbotlab.settings import variants as _variants
 
-_resolved = resolve_config(config)
+# The schema (workflow/schemas/config.schema.yaml: a line per bad key, its value and the rule) and the
+# cross-field checks, before any job starts.
+_resolved = checked_config(config)
 config.clear()
 config.update(_resolved)
-validate_config(config)  # workflow/schemas/config.schema.yaml: a line per bad key, its value and the rule
-check_config(config)  # cross-field checks: before any job starts, like the schema's
 
 # A snakemake killed on this machine leaves its lock behind; a plain rerun
 # removes it once the process that held it is gone (sbotlab/tools/locks.py).
