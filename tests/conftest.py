@@ -121,7 +121,8 @@ def snakemake(root: Path, *args, timeout=None, check=True):
 def pytest_collection_modifyitems(items):
     """Order for the parallel workers: the SLURM tests (the longest chain), one test that needs the
     test-scale build (so that it starts at once), every test that does not, then the rest of those
-    that do: a worker then waits on the build only once no other test is left."""
+    that do: a worker then waits on the build only once no other test is left.  The in-process tests
+    of a file are one group (``--dist loadgroup``)."""
     def needs_build(item):  # built_html (test_browser) asks for e2e_root unless given a built book
         return bool({"e2e_root", "built_html"} & set(getattr(item, "fixturenames", ())))
 
@@ -135,6 +136,12 @@ def pytest_collection_modifyitems(items):
         return 3 if needs_build(item) else 2
 
     items.sort(key=rank)  # stable: collection order within each rank
+    for item in items:
+        # The in-process tests of one file run on one worker: they compile the same kernels, which a worker keeps
+        # in memory, where tests spread over the workers would each compile them (measured: about 8 % of the
+        # in-process tests' CPU time with an empty compilation cache).
+        if item.get_closest_marker("slow") is None and item.get_closest_marker("xdist_group") is None:
+            item.add_marker(pytest.mark.xdist_group(item.path.name))
 
 
 @pytest.fixture(scope="session")

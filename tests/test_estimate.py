@@ -110,6 +110,7 @@ def test_unit_costs_round_trip_and_a_damaged_file_is_refused_naming_what_is_wron
 @pytest.mark.parametrize("args, message", [
     (["--measure-only", "--unit-costs", "u.json"], "give one of them"),
     (["--unit-costs", "nowhere.json"], "--unit-costs: nowhere.json"),
+    (["--measure-only", "--job-repeats", "0"], "--job-repeats must be >= 1, got 0"),
 ])
 def test_the_estimate_command_refuses_unit_costs_it_cannot_use(tmp_path, capsys, monkeypatch, args, message):
     from sbotlab import cli

@@ -32,6 +32,28 @@ def _sbotlab(*args, **kw):
     return proc.returncode, proc.stdout + proc.stderr
 
 
+def _in_process(*args, book=False):
+    """``python -m sbotlab ARGS`` (``python -m sbotlab.cli.book ARGS`` with ``book``) run in this process, as its
+    ``__main__`` runs it: (exit status, stdout + stderr).  An exception that escapes fails the test, where the
+    process would print a traceback."""
+    import contextlib
+    import io as text_io
+
+    from sbotlab import cli
+    from sbotlab.cli import book as book_cli
+
+    out = text_io.StringIO()
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(out):
+            try:
+                status = (book_cli.main if book else cli.main)(list(map(str, args)))
+            except SystemExit as exc:  # a UsageError: argparse's exit
+                status = exc.code
+    finally:
+        io.set_process_provenance(command=None)  # main records its command line for the datasets it writes
+    return status or 0, out.getvalue()
+
+
 def _one_line_error(status, out, *names):
     assert status in (1, 2), out
     assert "Traceback" not in out, out
@@ -42,10 +64,9 @@ def _one_line_error(status, out, *names):
 
 # ------------------------------------------------------------------ checkpoints: same path, extension
 
-@pytest.mark.slow  # a pipeline command in its own process
 def test_same_path_for_output_and_checkpoint_is_refused(tmp_path):
     out = tmp_path / "x.nc"
-    status, text = _sbotlab("evolve", "--seed=7", "--generations=2", f"--out={out}", f"--checkpoint={out}",
+    status, text = _in_process("evolve", "--seed=7", "--generations=2", f"--out={out}", f"--checkpoint={out}",
                             *CLI_SMALL)
     assert status == 2 and "same file" in text, text
     assert "wrote" not in text
@@ -109,7 +130,6 @@ def _damaged_checkpoint(src: Path, dest: Path, how: str) -> Path:
     return dest
 
 
-@pytest.mark.slow  # a pipeline command in its own process
 @pytest.mark.parametrize("how, message", [
     ("no evolution_config", "evolution_config"),
     ("no mean_fitness", "mean_fitness"),
@@ -117,13 +137,12 @@ def _damaged_checkpoint(src: Path, dest: Path, how: str) -> Path:
 ])
 def test_damaged_checkpoint_is_refused_with_a_message(finished_run, tmp_path, how, message):
     ckpt = _damaged_checkpoint(finished_run[1], tmp_path / "ckpt.nc", how)
-    status, text = _sbotlab("evolve", "--seed=6", "--generations=6", f"--out={tmp_path / 'run.nc'}",
+    status, text = _in_process("evolve", "--seed=6", "--generations=6", f"--out={tmp_path / 'run.nc'}",
                             f"--checkpoint={ckpt}", "--no-progress", *CLI_SMALL)
     _one_line_error(status, text, ckpt, message)
     assert not (tmp_path / "run.nc").exists()
 
 
-@pytest.mark.slow  # a pipeline command in its own process
 @pytest.mark.parametrize("content", ["missing", "text", "truncated"])
 def test_digest_of_a_bad_file_is_a_message(finished_run, tmp_path, content):
     path = tmp_path / "bad.nc"
@@ -132,13 +151,11 @@ def test_digest_of_a_bad_file_is_a_message(finished_run, tmp_path, content):
     elif content == "truncated":
         data = finished_run[0].read_bytes()
         path.write_bytes(data[: len(data) // 2])
-    for cmd in ([sys.executable, "-m", "sbotlab", "digest", path],
-                [sys.executable, "-m", "sbotlab.cli.book", "digest", path]):
-        proc = subprocess.run(list(map(str, cmd)), capture_output=True, text=True, timeout=120)
-        _one_line_error(proc.returncode, proc.stdout + proc.stderr, path)
+    for book in (False, True):  # python -m sbotlab digest, python -m sbotlab.cli.book digest
+        _one_line_error(*_in_process("digest", path, book=book), path)
 
 
-@pytest.mark.slow  # a pipeline command in its own process
+@pytest.mark.slow  # a pipeline command in its own process: the one case here that a real process prints
 def test_broken_workflow_config_is_a_message(tmp_path):
     bad = tmp_path / "config.json"
     bad.write_text('{"scale": "test",')
@@ -156,8 +173,8 @@ def test_figures_into_a_folder_that_cannot_be_made(e2e_root, tmp_path, figure_id
     blocker = tmp_path / "a-file"
     blocker.write_text("not a folder")
     out = blocker / "figs" / figures.output_files(figure_id)[0]
-    status, text = _sbotlab("figure", figure_id, *figures.dataset_paths(figure_id, e2e_root / "data/test"),
-                            "--out", out)
+    status, text = _in_process("figure", figure_id, *figures.dataset_paths(figure_id, e2e_root / "data/test"),
+                               "--out", out)
     _one_line_error(status, text, blocker)
 
 

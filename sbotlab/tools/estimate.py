@@ -338,12 +338,13 @@ UNIT_COSTS_RULE = "book_unit_costs"
 UNIT_COST_KINDS = ("engine_job", "data_job", "figure_job", "notebook", "unit_costs")
 
 
-def measure_units(root=".") -> dict:
-    """Every unit cost the projection multiplies, measured now: the engine, a job of each kind, a chapter, and
-    what measuring them took (``unit_costs_s``, ``unit_costs_cpu_s``: the cost of the rule that does it)."""
+def measure_units(root=".", job_repeats: int = 2) -> dict:
+    """Every unit cost the projection multiplies, measured now: the engine, a job of each kind (the median of
+    ``job_repeats``), a chapter, and what measuring them took (``unit_costs_s``, ``unit_costs_cpu_s``: the cost
+    of the rule that does it)."""
     t0, c0 = time.perf_counter(), time.process_time() + _child_cpu()
     notebook_s, notebook_cpu_s = measure_notebook(root)
-    unit = {**measure_engine(), **measure_jobs(), "notebook_s": notebook_s, "notebook_cpu_s": notebook_cpu_s}
+    unit = {**measure_engine(), **measure_jobs(job_repeats), "notebook_s": notebook_s, "notebook_cpu_s": notebook_cpu_s}
     unit["unit_costs_s"] = time.perf_counter() - t0
     unit["unit_costs_cpu_s"] = time.process_time() + _child_cpu() - c0
     return unit
@@ -631,6 +632,8 @@ def estimate_arguments(p):
     p.add_argument("--measure-only", action="store_true",
                    help="measure the unit costs and print them, with no projection (with --json: the file "
                         "--unit-costs reads)")
+    p.add_argument("--job-repeats", type=int, default=2,
+                   help="runs of each job sample; their median is the job's cost (default 2)")
     p.add_argument("--unit-costs", default=None, metavar="JSON",
                    help="unit costs measured earlier (--measure-only --json; a build's data/<build>/unit_costs.json) "
                         "instead of measuring them now")
@@ -639,7 +642,7 @@ def estimate_arguments(p):
 
 
 def run_estimate(args) -> int:
-    check_positive(args, "cores")
+    check_positive(args, "cores", "job_repeats")
     if args.pooled_runs is not None and args.pooled_runs < 0:
         raise UsageError(f"--pooled-runs must be >= 0, got {args.pooled_runs}")
     if args.racing_from is not None and not Path(args.racing_from).exists():
@@ -651,11 +654,11 @@ def run_estimate(args) -> int:
     if args.measure_only and args.unit_costs is not None:
         raise UsageError("--measure-only measures the unit costs that --unit-costs would read: give one of them")
     if args.measure_only:
-        unit = measure_units()
+        unit = measure_units(job_repeats=args.job_repeats)
         print(json.dumps(unit) if args.json else format_units(unit))
         return 0
     try:
-        unit = None if args.unit_costs is None else load_units(args.unit_costs)
+        unit = measure_units(job_repeats=args.job_repeats) if args.unit_costs is None else load_units(args.unit_costs)
     except ValueError as exc:
         raise UsageError(f"--unit-costs: {exc}") from exc
     r = estimate(args.scale, args.cores, args.pooled_runs, args.racing_from, measured_from=args.measured_from,

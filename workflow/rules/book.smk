@@ -57,6 +57,8 @@ if CHOSEN == "evolved":
             f"{BENCH}/book/unit_costs.tsv"
         params:
             python=PYTHON,
+            # one run of each job sample at the test scale, whose projections are all fixed cost
+            repeats=1 if SCALE == "test" else 2,
         threads: 1
         conda:
             conda_env
@@ -64,7 +66,8 @@ if CHOSEN == "evolved":
             runtime=20,
             mem_mb=2000,
         shell:
-            "{params.python} -m sbotlab estimate --measure-only --json > {output}.tmp 2> {log} && mv {output}.tmp {output}"
+            "{params.python} -m sbotlab estimate --measure-only --job-repeats {params.repeats} --json > {output}.tmp "
+            "2> {log} && mv {output}.tmp {output}"
 
 
 rule book_notebook:
