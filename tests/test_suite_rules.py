@@ -31,3 +31,14 @@ def test_a_slow_test_can():
     # The guard lets a slow test through to the real command line: its help lists the pipeline's commands.
     proc = subprocess.run([sys.executable, "-m", "sbotlab", "--help"], capture_output=True, text=True)
     assert proc.returncode == 0 and "evolve" in proc.stdout and "posteval" in proc.stdout
+
+
+def test_the_in_process_tests_of_a_file_are_one_group(request):
+    # conftest.pytest_collection_modifyitems: --dist loadgroup then runs them on one worker
+    group = request.node.get_closest_marker("xdist_group")
+    assert group is not None and group.args == ("test_suite_rules.py",)
+
+
+@pytest.mark.slow
+def test_a_slow_test_is_in_no_group(request):
+    assert request.node.get_closest_marker("xdist_group") is None
