@@ -586,6 +586,7 @@ def estimate(scale: str, cores: int = 2, pooled_runs: int | None = None, racing_
 
 
 def format_units(u: dict) -> str:
+    """One line of the measured unit costs (``sbotlab estimate --measure-only`` without ``--json``)."""
     return (f"measured: {u['ns_per_executed_trial_step']:.0f} ns per executed trial-step, mean trial "
             f"{u['mean_trial_steps']:.0f} steps, compilation {u['compile_s']:.1f} s; one job (wall / CPU): "
             f"engine {u['engine_job_s']:.1f} / {u['engine_job_cpu_s']:.1f} s, figure {u['figure_job_s']:.1f} / "
@@ -657,10 +658,13 @@ def run_estimate(args) -> int:
         unit = measure_units(job_repeats=args.job_repeats)
         print(json.dumps(unit) if args.json else format_units(unit))
         return 0
-    try:
-        unit = measure_units(job_repeats=args.job_repeats) if args.unit_costs is None else load_units(args.unit_costs)
-    except ValueError as exc:
-        raise UsageError(f"--unit-costs: {exc}") from exc
+    if args.unit_costs is None:
+        unit = measure_units(job_repeats=args.job_repeats)
+    else:
+        try:
+            unit = load_units(args.unit_costs)
+        except ValueError as exc:
+            raise UsageError(f"--unit-costs: {exc}") from exc
     r = estimate(args.scale, args.cores, args.pooled_runs, args.racing_from, measured_from=args.measured_from,
                  configfile=args.configfile, unit=unit)
     print(json.dumps(r) if args.json else format_estimate(r))
