@@ -70,6 +70,16 @@ def _pipeline_command(args) -> str | None:
 
 
 @pytest.fixture(autouse=True)
+def _each_test_forgets_the_command_line_it_ran():
+    """A test that runs a command in its process (``cli.main``) leaves its command line recorded for every dataset
+    the process writes afterwards (``io.set_process_provenance``); the next test starts without it."""
+    yield
+    from sbotlab.data import io
+
+    io.set_process_provenance(command=None)
+
+
+@pytest.fixture(autouse=True)
 def _pipeline_processes_need_the_slow_marker(request, monkeypatch):
     if request.node.get_closest_marker("slow") is not None:
         return

@@ -67,10 +67,10 @@ def test_the_stages_after_selection_run_on_the_reference_controller(e2e_root, tm
     plan = estimate._dry_run(root, *args)
     planned = set(re.findall(r"^(?:local)?rule (\w+):$", plan, re.M))
     assert {"posteval", "snapshots", "noise_sweep", "traces", "robot_tests", "scalability", "role_map", "figure",
-            "book"} <= set(planned), planned
+            "book"} <= planned, planned
     assert not {r for r in planned if "evolve" in r or r.startswith("select")}, planned
     inputs = {f for line in re.findall(r"^    input: (.*)$", plan, re.M) for f in line.split(", ")}
-    assert any(f == "data/test-reference/selection.nc" for f in inputs), sorted(inputs)
+    assert "data/test-reference/selection.nc" in inputs, sorted(inputs)
     assert not {f for f in inputs if f.split("/")[0] in ("data", "figures") and f.split("/")[1] != "test-reference"}
     # ... and two of its chapters, with the datasets they read, run on it (the other stages' rules are those of
     # every build, which the shared test-scale build runs).

@@ -43,14 +43,11 @@ def _in_process(*args, book=False):
     from sbotlab.cli import book as book_cli
 
     out = text_io.StringIO()
-    try:
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(out):
-            try:
-                status = (book_cli.main if book else cli.main)(list(map(str, args)))
-            except SystemExit as exc:  # a UsageError: argparse's exit
-                status = exc.code
-    finally:
-        io.set_process_provenance(command=None)  # main records its command line for the datasets it writes
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(out):
+        try:
+            status = (book_cli.main if book else cli.main)(list(map(str, args)))
+        except SystemExit as exc:  # a UsageError: argparse's exit
+            status = exc.code
     return status or 0, out.getvalue()
 
 
@@ -67,7 +64,7 @@ def _one_line_error(status, out, *names):
 def test_same_path_for_output_and_checkpoint_is_refused(tmp_path):
     out = tmp_path / "x.nc"
     status, text = _in_process("evolve", "--seed=7", "--generations=2", f"--out={out}", f"--checkpoint={out}",
-                            *CLI_SMALL)
+                               *CLI_SMALL)
     assert status == 2 and "same file" in text, text
     assert "wrote" not in text
     with pytest.raises(ValueError, match="same file"):
@@ -138,7 +135,7 @@ def _damaged_checkpoint(src: Path, dest: Path, how: str) -> Path:
 def test_damaged_checkpoint_is_refused_with_a_message(finished_run, tmp_path, how, message):
     ckpt = _damaged_checkpoint(finished_run[1], tmp_path / "ckpt.nc", how)
     status, text = _in_process("evolve", "--seed=6", "--generations=6", f"--out={tmp_path / 'run.nc'}",
-                            f"--checkpoint={ckpt}", "--no-progress", *CLI_SMALL)
+                               f"--checkpoint={ckpt}", "--no-progress", *CLI_SMALL)
     _one_line_error(status, text, ckpt, message)
     assert not (tmp_path / "run.nc").exists()
 

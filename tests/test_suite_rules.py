@@ -42,3 +42,18 @@ def test_the_in_process_tests_of_a_file_are_one_group(request):
 @pytest.mark.slow
 def test_a_slow_test_is_in_no_group(request):
     assert request.node.get_closest_marker("xdist_group") is None
+
+
+# These two run in this order, on one worker (the file is one group).
+def test_a_command_run_in_a_test_records_its_command_line(capsys):
+    from sbotlab import cli
+    from sbotlab.data import io
+
+    assert cli.main(["figure", "list"]) == 0
+    assert io.provenance()["command"] == "sbotlab figure list"
+
+
+def test_the_next_test_starts_without_it():
+    from sbotlab.data import io
+
+    assert "command" not in io.provenance()

@@ -59,6 +59,7 @@ JOB_SAMPLES = (
     ("data_job", ["evolution-combine", "run1.nc", "--out", "evolution.nc"]),
     ("figure_job", ["figure", "sbotlab-evolution-curves", "evolution.nc", "--out", "curves.png"]),
 )
+JOB_SAMPLE_REPEATS = 2  # runs of each job sample; a job's cost is their median
 NOTEBOOK = """---
 jupytext:
   text_representation:
@@ -302,7 +303,7 @@ def _child_cpu() -> float:
     return r.ru_utime + r.ru_stime
 
 
-def measure_jobs(repeats: int = 2) -> dict:
+def measure_jobs(repeats: int = JOB_SAMPLE_REPEATS) -> dict:
     """Wall and CPU seconds of one job of each kind (JOB_SAMPLES): median over ``repeats`` fresh folders."""
     times = {name: [] for name, _ in JOB_SAMPLES}
     # A job of a fresh build compiles its kernels: the samples run without the persistent compilation cache
@@ -338,7 +339,7 @@ UNIT_COSTS_RULE = "book_unit_costs"
 UNIT_COST_KINDS = ("engine_job", "data_job", "figure_job", "notebook", "unit_costs")
 
 
-def measure_units(root=".", job_repeats: int = 2) -> dict:
+def measure_units(root=".", job_repeats: int = JOB_SAMPLE_REPEATS) -> dict:
     """Every unit cost the projection multiplies, measured now: the engine, a job of each kind (the median of
     ``job_repeats``), a chapter, and what measuring them took (``unit_costs_s``, ``unit_costs_cpu_s``: the cost
     of the rule that does it)."""
@@ -362,7 +363,8 @@ def load_units(path) -> dict:
     except (OSError, ValueError) as exc:
         raise ValueError(f"{path}: not a file of unit costs ({exc}); remake it with `sbotlab estimate "
                          "--measure-only --json`") from exc
-    missing = [k for k in _UNIT_KEYS if not isinstance(unit.get(k) if isinstance(unit, dict) else None, (int, float))]
+    fields = unit if isinstance(unit, dict) else {}
+    missing = [k for k in _UNIT_KEYS if not isinstance(fields.get(k), (int, float))]
     if missing:
         raise ValueError(f"{path}: unit costs without {', '.join(missing)}; remake it with `sbotlab estimate "
                          "--measure-only --json`")
@@ -633,8 +635,8 @@ def estimate_arguments(p):
     p.add_argument("--measure-only", action="store_true",
                    help="measure the unit costs and print them, with no projection (with --json: the file "
                         "--unit-costs reads)")
-    p.add_argument("--job-repeats", type=int, default=2,
-                   help="runs of each job sample; their median is the job's cost (default 2)")
+    p.add_argument("--job-repeats", type=int, default=JOB_SAMPLE_REPEATS,
+                   help=f"runs of each job sample; their median is the job's cost (default {JOB_SAMPLE_REPEATS})")
     p.add_argument("--unit-costs", default=None, metavar="JSON",
                    help="unit costs measured earlier (--measure-only --json; a build's data/<build>/unit_costs.json) "
                         "instead of measuring them now")
@@ -654,10 +656,6 @@ def run_estimate(args) -> int:
         raise UsageError(f"--configfile: no such file: {args.configfile}")
     if args.measure_only and args.unit_costs is not None:
         raise UsageError("--measure-only measures the unit costs that --unit-costs would read: give one of them")
-    if args.measure_only:
-        unit = measure_units(job_repeats=args.job_repeats)
-        print(json.dumps(unit) if args.json else format_units(unit))
-        return 0
     if args.unit_costs is None:
         unit = measure_units(job_repeats=args.job_repeats)
     else:
@@ -665,6 +663,9 @@ def run_estimate(args) -> int:
             unit = load_units(args.unit_costs)
         except ValueError as exc:
             raise UsageError(f"--unit-costs: {exc}") from exc
+    if args.measure_only:
+        print(json.dumps(unit) if args.json else format_units(unit))
+        return 0
     r = estimate(args.scale, args.cores, args.pooled_runs, args.racing_from, measured_from=args.measured_from,
                  configfile=args.configfile, unit=unit)
     print(json.dumps(r) if args.json else format_estimate(r))

@@ -58,7 +58,7 @@ if CHOSEN == "evolved":
         params:
             python=PYTHON,
             # one run of each job sample at the test scale, whose projections are all fixed cost
-            repeats=1 if SCALE == "test" else 2,
+            repeats="--job-repeats 1" if SCALE == "test" else "",
         threads: 1
         conda:
             conda_env
@@ -66,7 +66,7 @@ if CHOSEN == "evolved":
             runtime=20,
             mem_mb=2000,
         shell:
-            "{params.python} -m sbotlab estimate --measure-only --job-repeats {params.repeats} --json > {output}.tmp "
+            "{params.python} -m sbotlab estimate --measure-only {params.repeats} --json > {output}.tmp "
             "2> {log} && mv {output}.tmp {output}"
 
 
