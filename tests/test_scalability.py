@@ -14,6 +14,7 @@ import pytest
 import sbotlab.engine
 from sbotlab.analysis import statistics
 from sbotlab.data import contracts, io
+from sbotlab.plots.scalability import SHAPE_NS
 from sbotlab.settings import config, sections
 from sbotlab.stages import scalability as sc
 
@@ -251,7 +252,11 @@ def test_every_scale_has_a_valid_section_and_the_time_cap_is_the_robot_tests_one
     for scale in config.SCALES:
         cfg = config.workflow_config(overrides={"scale": scale})
         section = sections.ScalabilityConfig.from_config(cfg)
-        assert 4 in section.n_robots and 3 in section.n_robots
+        # every scale compares the paper's two robots with more; the study's scales also hold every count
+        # whose structures the chapter shows (the test scale keeps two counts: each is a program to compile)
+        assert 2 in section.n_robots and max(section.n_robots) > 2
+        if scale != "test":
+            assert set(SHAPE_NS) <= set(section.n_robots), scale
     assert "time_cap" not in sections.ScalabilityConfig.keys(), "one time cap: robot_tests.time_cap"
     import argparse
 

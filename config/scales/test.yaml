@@ -94,7 +94,7 @@ robot_tests:
 # cloned onto N robots on a ring, neighbours spacing cm apart, orientations from Theta_8, under the
 # robot-test protocol's time cap (robot_tests.time_cap) and no collision limit.
 scalability:
-  n_robots: [2, 3, 4, 6]
+  n_robots: [2, 3]   # the baseline and one larger count: each count is a program of its own to compile
   trials: 8     # per number of robots (the engine pads batches to 64 rows anyway)
   spacing: [25.0, 30.0]  # cm between ring neighbours, one uniform draw per trial (section 5's start distances)
   seed: 7007
