@@ -38,7 +38,7 @@ def test_work_model_counts_the_trials_each_job_runs():
     here = (ev["generations"] - sel["first_generation"]) // sel["stride"]
     trials = sel["theta_n"] * (sel["theta_n"] + 1) // 2 * sel["trials_per_duplet"]
     assert estimate.job_trials("race_sample", test, 1, 0.5) == pytest.approx(min(here, chunk) * trials * 0.5)
-    assert estimate.job_trials("figure", paper, 4, 1.0) == 0
+    assert estimate.job_trials("figures_posteval", paper, 4, 1.0) == 0
     # an N-robot trial costs 1.1 N two-robot trials: N = 2, 3, 4, 6
     assert estimate.job_trials("scalability", paper, 4, 1.0) == pytest.approx(1000 * 1.1 * (2 + 3 + 4 + 6))
     # The N-robot study: none by default; a three-robot run is 40 trials of up to 500 steps per genotype, at
@@ -48,12 +48,13 @@ def test_work_model_counts_the_trials_each_job_runs():
     assert estimate.job_trials("swarm_evolve", study, 4, 1.0) == pytest.approx(2000 * 100 * 40 * 3.3 * 2)
     assert estimate.job_trials("swarm_select", study, 4, 1.0) == pytest.approx(4 * (100 + 1) * 25 * 40 * 3.3 * 2)
     assert estimate.base_rule("swarm_scalability") == "scalability"
+    assert estimate.job_kind("swarm_figures") == estimate.job_kind("figures_phases") == "figure_job"
 
 
 def test_projection_adds_jobs_and_spreads_them_over_the_cores():
     unit = {"s_per_trial_step": 1e-7, "mean_trial_steps": 200.0, "engine_job_s": 5.0, "data_job_s": 3.0,
             "figure_job_s": 4.0, "notebook_s": 5.0}
-    jobs = {"all": 1, "evolve": 4, "evolution_combined": 1, "figure": 1, "book_notebook": 3,
+    jobs = {"all": 1, "evolve": 4, "evolution_combined": 1, "figures_posteval": 1, "book_notebook": 3,
             "variant_evolve": 2}
     quick = _config("quick")
     p = estimate.project(quick, jobs, unit, 2, 1, 1.0)
@@ -63,7 +64,7 @@ def test_projection_adds_jobs_and_spreads_them_over_the_cores():
     # A variant's rule costs what the rule it reuses costs.
     assert p["rules"]["variant_evolve"]["seconds_per_job"] == pytest.approx(evolve)
     assert p["rules"]["evolution_combined"]["kind"] == "data_job"
-    assert p["rules"]["figure"]["seconds_per_job"] == 4.0
+    assert p["rules"]["figures_posteval"]["seconds_per_job"] == 4.0
     assert p["rules"]["book_notebook"]["wall_s"] == pytest.approx(7.5)
     assert p["wall_s"] == pytest.approx(2 * evolve + 3.0 + 4.0 + 7.5 + evolve)
     assert p["job_seconds"] == pytest.approx(6 * evolve + 3.0 + 4.0 + 15.0)
@@ -85,6 +86,23 @@ def test_the_unit_costs_job_is_costed_at_what_measuring_them_took():
     assert p["book_engine_speed"]["kind"] == "engine_job"
     at_cpu = estimate.project(_config("quick"), jobs, estimate.cpu_unit(unit), 2, 1, 1.0)["rules"]
     assert at_cpu["book_unit_costs"]["seconds_per_job"] == 25.0
+
+
+def test_the_figure_job_sample_is_the_workflow_s_job_for_the_evolution():
+    """The figure job's unit cost is measured on a job the workflow runs: figures_evolution's figures, in one
+    command, as the rule runs it."""
+    from sbotlab.plots import figures
+
+    args = dict(estimate.JOB_SAMPLES)["figure_job"]
+    assert args[0] == "figure" and args[1].split(",") == figures.groups()["evolution"] and "--out-dir" in args
+    assert estimate.job_kind(figures.rule_name(args[1].split(",")[0])) == "figure_job"
+
+
+@pytest.mark.slow  # runs the sample commands in processes of their own
+def test_a_failing_job_sample_says_which_and_why(monkeypatch):
+    monkeypatch.setattr(estimate, "JOB_SAMPLES", (("figure_job", ["figure", "nope", "x.nc", "--out", "x.png"]),))
+    with pytest.raises(RuntimeError, match=r"(?s)figure_job sample `sbotlab figure nope.*exit 2.*unknown figure 'nope'"):
+        estimate.measure_jobs(repeats=1)
 
 
 def test_unit_costs_round_trip_and_a_damaged_file_is_refused_naming_what_is_wrong(tmp_path):

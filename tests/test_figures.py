@@ -84,7 +84,7 @@ def test_the_figure_map_is_the_table():
         assert paper == (spec.paper or "-"), figure_id
         assert dataset == ", ".join(c.path for c in spec.datasets), figure_id
         assert plot == spec.plot.replace(":", "."), figure_id
-        assert rule == ("animation" if spec.is_animation else "figure"), figure_id
+        assert rule == figures.rule_name(figure_id), figure_id
         assert output == ", ".join(figures.output_files(figure_id)), figure_id
         module, _, name = analysis.rpartition(".")
         function = cli.resolve(f"{module}:{name}")
@@ -125,12 +125,45 @@ def test_figure_command_writes_png_pdf_and_gif(tmp_path, capsys):
         "fig5.pdf", "fig5.png", "sbotlab-trial-success.gif"]  # no temporary file left
 
 
+def test_one_command_draws_the_figures_of_one_dataset_as_each_alone(tmp_path, capsys):
+    """``ID,ID... --out-dir``, as the workflow's figures_<dataset> jobs run it: every figure of the group, each
+    under its ID, byte for byte the file the command draws for that ID alone."""
+    from sbotlab.data import contracts
+
+    snap = io.write_dataset(fixture(contracts.SNAPSHOTS), tmp_path / "snapshots.nc")
+    group = figures.groups()["snapshots"]
+    assert {"fig3", "sbotlab-trial-success"} <= set(group)
+    assert cli.main(["figure", ",".join(group), str(snap), "--out-dir", str(tmp_path / "together")]) == 0
+    for figure_id in group:
+        alone = tmp_path / "alone" / figure_id
+        assert cli.main(["figure", figure_id, str(snap), "--out-dir", str(alone)]) == 0
+        for name in figures.output_files(figure_id):
+            assert (tmp_path / "together" / name).read_bytes() == (alone / name).read_bytes(), name
+    assert sorted(p.name for p in (tmp_path / "together").iterdir()) == sorted(
+        name for figure_id in group for name in figures.output_files(figure_id))
+    capsys.readouterr()
+
+
+def test_the_groups_are_the_table_by_dataset():
+    groups = figures.groups()
+    assert sorted(i for members in groups.values() for i in members) == sorted(figures.FIGURES)
+    for name, members in groups.items():
+        assert all(figures.FIGURES[i].datasets == figures.FIGURES[members[0]].datasets for i in members), name
+        assert all(figures.rule_name(i) == f"figures_{name}" for i in members)
+    assert groups["posteval"] == ["fig4a", "fig4b", "sbotlab-posteval-heatmaps"]
+    assert figures.rule_name("fig5") == "figures_noise_sweep"
+
+
 @pytest.mark.parametrize("argv, message", [
     (["figure", "fig4", "p.nc", "--out", "f.png"], "unknown figure 'fig4'"),
     (["figure", "fig4a", "p.nc", "q.nc", "--out", "f.png"], "takes 1 dataset(s) (posteval.nc), got 2"),
     (["figure", "fig4a", "p.nc", "--out", "f.gif"], "--out must end in .png"),
     (["figure", "sbotlab-trial-success", "s.nc", "--out", "f.png"], "--out must end in .gif"),
     (["figure", "fig4a", "--out", "f.png"], "give the input dataset(s) and --out"),
+    (["figure", "fig4a,fig4b", "p.nc", "--out", "f.png"], "several IDs are written with --out-dir"),
+    (["figure", "fig4a,fig5", "p.nc", "--out-dir", "f"], "'fig4a' and 'fig5' are drawn from different datasets"),
+    (["figure", "fig4a,fig4a", "p.nc", "--out-dir", "f"], "names a figure twice"),
+    (["figure", "fig4a,fig4", "p.nc", "--out-dir", "f"], "unknown figure 'fig4'"),
 ])
 def test_figure_command_usage_errors(tmp_path, capsys, monkeypatch, argv, message):
     monkeypatch.chdir(tmp_path)
@@ -163,10 +196,11 @@ def test_the_workflow_writes_one_file_set_per_id(e2e_root):
     assert written == expected | {"swarm"}
     assert sorted(p.relative_to(folder).as_posix() for p in (folder / "swarm").rglob("*") if p.is_file()) == [
         "swarm/n3/sbotlab-scalability-structure.gif"]
-    for figure_id in figures.FIGURES:
-        log = e2e_root / "logs" / "test" / "figures" / f"{figure_id}.log"
-        bench = e2e_root / "benchmarks" / "test" / "figures" / f"{figure_id}.tsv"
-        assert log.exists() and bench.exists(), figure_id
+    for group in figures.groups():  # one job per dataset
+        log = e2e_root / "logs" / "test" / "figures" / f"{group}.log"
+        bench = e2e_root / "benchmarks" / "test" / "figures" / f"{group}.tsv"
+        assert log.exists() and bench.exists(), group
+    assert "wrote" in (e2e_root / "logs" / "test" / "figures" / "swarm" / "n3" / "figures.log").read_text()
 
 
 def test_the_style_is_seaborn_s_colourblind_whitegrid_theme():

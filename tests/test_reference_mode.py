@@ -66,8 +66,8 @@ def test_the_stages_after_selection_run_on_the_reference_controller(e2e_root, tm
     # plans reads this build's folders only, so every stage after selection analyses the reference controller ...
     plan = estimate._dry_run(root, *args)
     planned = set(re.findall(r"^(?:local)?rule (\w+):$", plan, re.M))
-    assert {"posteval", "snapshots", "noise_sweep", "traces", "robot_tests", "scalability", "role_map", "figure",
-            "book"} <= planned, planned
+    assert {"posteval", "snapshots", "noise_sweep", "traces", "robot_tests", "scalability", "role_map",
+            "figures_posteval", "book"} <= planned, planned
     assert not {r for r in planned if "evolve" in r or r.startswith("select")}, planned
     inputs = {f for line in re.findall(r"^    input: (.*)$", plan, re.M) for f in line.split(", ")}
     assert "data/test-reference/selection.nc" in inputs, sorted(inputs)

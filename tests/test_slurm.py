@@ -7,7 +7,8 @@ sbatch, so `make test` passes on a laptop; CI installs slurm-wlm and munge.
 
 Through SLURM goes the chain of the paper's main result at the test scale: both
 evolution runs, their combination, the selection chunks and their merge, the
-post-evaluation, one figure of it (Fig. 4a) and one chapter.  The other stages'
+post-evaluation, the figure job of it (Fig. 4a and the other figures of
+``posteval.nc``) and one chapter.  The other stages'
 jobs are the same kind of job (one ``python -m sbotlab <command>`` on datasets,
 with its rule's runtime and memory); the local run of the whole DAG
 (``e2e_root``) builds them, and a dry run checks that every job of the whole DAG
@@ -42,11 +43,11 @@ on_cluster = [
 
 SLURM_DIR = REPO / "tests" / "slurm"
 PROFILE_ARGS = ("--profile", "profiles/slurm", "--profile", "tests/slurm/profile")
-# Evolution, selection and post-evaluation, a figure of it and a chapter that reads it (and the role map,
+# Evolution, selection and post-evaluation, its figures' job and a chapter that reads it (and the role map,
 # which that chapter reads too).
 TARGETS = ("data/test/posteval.nc", "figures/test/fig4a.png", "book/_executed/test/posteval.ipynb")
-CHAIN = {"evolve", "evolution_combined", "select_chunk", "select_merge", "posteval", "role_map", "figure",
-         "book_notebook"}
+CHAIN = {"evolve", "evolution_combined", "select_chunk", "select_merge", "posteval", "role_map",
+         "figures_posteval", "book_notebook"}
 SUBMITTED = re.compile(r"Job (\d+) has been submitted with SLURM jobid (\d+) \(log: (.+)\)\.")
 RUN_ID = re.compile(r"SLURM run ID: (\S+)")
 

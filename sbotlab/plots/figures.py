@@ -20,8 +20,11 @@ the one stored in the first dataset.  Functions are named ``"module:function"``
 and imported only when a figure is drawn, so reading the table (as the
 Snakefile does) imports no plotting library.  To add a figure: write the
 function, add one row here and one to the figure map in docs/figures.md
-(``tests/test_figures.py`` checks that the two agree); the workflow's rules
-``figure`` and ``animation`` (``workflow/rules/figures.smk``) pick it up.
+(``tests/test_figures.py`` checks that the two agree); the workflow picks it
+up.  It draws the figures of one dataset in one job, rule
+``figures_<dataset>`` (``groups``, ``workflow/rules/figures.smk``): one
+process's imports and one read of the dataset for all of them, where a job
+per figure paid both for each.
 
 The book calls the plotting functions themselves, not this command.
 """
@@ -137,6 +140,21 @@ def output_files(figure_id: str) -> list[str]:
     return [figure_id + suffix for suffix in spec(figure_id).suffixes]
 
 
+def groups() -> dict[str, list[str]]:
+    """The figure IDs by the datasets they are drawn from, in the table's order, each group named by its
+    datasets' file stems (``posteval``, ``noise_sweep``): the workflow draws a group in one job."""
+    out: dict[str, list[str]] = {}
+    for figure_id, entry in FIGURES.items():
+        out.setdefault("_".join(c.path.removesuffix(".nc") for c in entry.datasets), []).append(figure_id)
+    return out
+
+
+def rule_name(figure_id: str) -> str:
+    """The workflow rule whose job draws ``figure_id``: ``figures_<group>`` (``groups``)."""
+    spec(figure_id)
+    return next(f"figures_{name}" for name, members in groups().items() if figure_id in members)
+
+
 def dataset_paths(figure_id: str, data_dir: str) -> list[str]:
     """The datasets ``figure_id`` is drawn from, as paths in ``data_dir`` (the workflow's ``data/<scale>``)."""
     return [f"{data_dir}/{c.path}" for c in spec(figure_id).datasets]
@@ -153,22 +171,40 @@ def make_figure(figure_id: str, inputs, out, config=None) -> list:
     A still figure is written as ``out`` (PNG) with a PDF beside it, an animation as a GIF.
     Returns the written paths.
     """
+    return make_figures([figure_id], inputs, [out], config)
+
+
+def make_figures(figure_ids, inputs, outs, config=None) -> list:
+    """Open ``inputs`` once, under their contracts, and draw each of ``figure_ids`` (all drawn from the same
+    datasets) to its path in ``outs`` atomically, as ``make_figure`` does.  Returns the written paths."""
     from sbotlab.data.io import dataset_config
     from sbotlab.plots.common import save_animation, save_figure
 
-    entry = spec(figure_id)
-    if len(inputs) != len(entry.datasets):
-        raise ValueError(f"figure {figure_id!r} takes {len(entry.datasets)} dataset(s) "
-                         f"({', '.join(c.path for c in entry.datasets)}), got {len(inputs)}")
-    datasets = [contract.load(path) for contract, path in zip(entry.datasets, inputs)]
-    drawn = draw(figure_id, datasets, config or dataset_config(datasets[0]))
-    return [save_animation(drawn, out)] if entry.is_animation else save_figure(drawn, out)
+    entries = [spec(figure_id) for figure_id in figure_ids]
+    first = entries[0]
+    for figure_id, entry in zip(figure_ids, entries):
+        if entry.datasets != first.datasets:
+            raise ValueError(f"figures {figure_ids[0]!r} and {figure_id!r} are drawn from different datasets")
+    if len(inputs) != len(first.datasets):
+        raise ValueError(f"figure {figure_ids[0]!r} takes {len(first.datasets)} dataset(s) "
+                         f"({', '.join(c.path for c in first.datasets)}), got {len(inputs)}")
+    datasets = [contract.load(path) for contract, path in zip(first.datasets, inputs)]
+    config = config or dataset_config(datasets[0])
+    written = []
+    for figure_id, entry, out in zip(figure_ids, entries, outs, strict=True):
+        drawn = draw(figure_id, datasets, config)
+        written += [save_animation(drawn, out)] if entry.is_animation else save_figure(drawn, out)
+    return written
 
 
 def figure_arguments(p):
-    p.add_argument("name", metavar="ID", help="figure to draw; 'list' prints every ID with its dataset(s)")
+    p.add_argument("name", metavar="ID", help="figure to draw, or several drawn from the same datasets, comma-separated "
+                   "(with --out-dir); 'list' prints every ID with its dataset(s)")
     p.add_argument("inputs", nargs="*", metavar="DATASET")
-    p.add_argument("--out", help="output path: .png (a .pdf is written beside it), or .gif for an animation")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--out", help="output path: .png (a .pdf is written beside it), or .gif for an animation")
+    where.add_argument("--out-dir", help="output folder: each figure is written there under its ID (ID.png + ID.pdf, "
+                       "or ID.gif)")
     p.add_argument("--workflow-config", default=None, help="resolved workflow config, for captions")
     return run
 
@@ -180,19 +216,33 @@ def run(args) -> int:
             paper = f" ({entry.paper})" if entry.paper else ""
             print(f"{figure_id}: {datasets}: {entry.help}{paper}")
         return 0
-    if args.name not in FIGURES:
-        raise UsageError(f"unknown figure {args.name!r}; 'sbotlab figure list' names them")
-    entry = FIGURES[args.name]
-    if not args.out or not args.inputs:
-        raise UsageError("figure: give the input dataset(s) and --out")
+    names = args.name.split(",")
+    for name in names:
+        if name not in FIGURES:
+            raise UsageError(f"unknown figure {name!r}; 'sbotlab figure list' names them")
+    if len(set(names)) != len(names):
+        raise UsageError(f"figure: {args.name!r} names a figure twice")
+    entries = [FIGURES[name] for name in names]
+    if not args.inputs or not (args.out or args.out_dir):
+        raise UsageError("figure: give the input dataset(s) and --out (or --out-dir)")
+    for name, entry in zip(names, entries):
+        if entry.datasets != entries[0].datasets:
+            raise UsageError(f"figure: {names[0]!r} and {name!r} are drawn from different datasets "
+                             "(one command draws figures of the same datasets)")
+    entry = entries[0]
     if len(args.inputs) != len(entry.datasets):
-        raise UsageError(f"figure {args.name!r} takes {len(entry.datasets)} dataset(s) "
+        raise UsageError(f"figure {names[0]!r} takes {len(entry.datasets)} dataset(s) "
                          f"({', '.join(c.path for c in entry.datasets)}), got {len(args.inputs)}")
-    wanted = entry.suffixes[0]
-    if not args.out.endswith(wanted):
-        raise UsageError(f"figure {args.name!r} is written as {' + '.join(entry.suffixes)}: --out must end in {wanted}")
-    out = writable_output(args.out)
+    if args.out:
+        if len(names) > 1:
+            raise UsageError("figure: several IDs are written with --out-dir, not --out")
+        wanted = entry.suffixes[0]
+        if not args.out.endswith(wanted):
+            raise UsageError(f"figure {names[0]!r} is written as {' + '.join(entry.suffixes)}: --out must end in {wanted}")
+        outs = [writable_output(args.out)]
+    else:
+        outs = [writable_output(f"{args.out_dir}/{name}{FIGURES[name].suffixes[0]}") for name in names]
     config = load_workflow_config(args.workflow_config)
-    for path in make_figure(args.name, args.inputs, out, config):
+    for path in make_figures(names, args.inputs, outs, config):
         print(f"wrote {path}")
     return 0

@@ -10,7 +10,8 @@ The estimate multiplies measured unit costs by the work each job does:
   runs them: an engine job (``sbotlab evolve`` of one generation of 10
   genotypes: start-up, JAX, compilation, datasets written), a data job
   (``sbotlab evolution-combine`` on its output) and a figure job
-  (``sbotlab figure sbotlab-evolution-curves`` on that);
+  (the two figures of that evolution, ``sbotlab figure sbotlab-evolution-curves,sbotlab-run-table``, as
+  the workflow's rule ``figures_evolution`` draws them);
 - the execution of one book chapter (a Jupyter kernel running a minimal
   notebook through ``python -m sbotlab.cli.book execute``), measured in a subprocess.
 
@@ -57,7 +58,8 @@ _TINY_EVOLUTION = ["--generations", "1", "--population", "10", "--n-parents", "2
 JOB_SAMPLES = (
     ("engine_job", ["evolve", "--seed", "1", "--out", "run1.nc", "--checkpoint", "ckpt1.nc", *_TINY_EVOLUTION]),
     ("data_job", ["evolution-combine", "run1.nc", "--out", "evolution.nc"]),
-    ("figure_job", ["figure", "sbotlab-evolution-curves", "evolution.nc", "--out", "curves.png"]),
+    # the job of rule figures_evolution: the figures of one dataset in one job (sbotlab.plots.figures.groups)
+    ("figure_job", ["figure", "sbotlab-evolution-curves,sbotlab-run-table", "evolution.nc", "--out-dir", "figures"]),
 )
 JOB_SAMPLE_REPEATS = 2  # runs of each job sample; a job's cost is their median
 NOTEBOOK = """---
@@ -91,7 +93,7 @@ ENGINE_RULES = ("evolve", "evolve_runs", "select_chunk", "race_sample", "posteva
 RECORDED_TRIAL_COST = 10
 # Rules whose trials all run to the robot-test protocol's time cap (frozen once they end).
 TIME_CAP_RULES = ("robot_tests", "scalability")
-FIGURE_RULES = ("figure", "animation")  # workflow/rules/figures.smk: one job per figure ID
+FIGURE_RULE_PREFIX = "figures_"  # workflow/rules/figures.smk: one job per dataset, for all of its figures
 NOTEBOOK_RULES = ("book_notebook", "book")
 # Rules that Snakemake runs itself, in its own process: no job to start.
 LOCAL_RULES = ("all", "workflow_config")
@@ -100,7 +102,7 @@ VARIANT_PREFIX = "variant_"
 
 # The N-robot study's rules that reuse a stage's rule as they are (workflow/rules/swarm.smk).
 SWARM_REUSED = {"swarm_evolution_combined": "evolution_combined", "swarm_scalability": "scalability",
-                "swarm_animation": "animation"}
+                "swarm_figures": "figures_scalability"}
 
 
 def base_rule(rule: str) -> str:
@@ -313,8 +315,11 @@ def measure_jobs(repeats: int = JOB_SAMPLE_REPEATS) -> dict:
         with tempfile.TemporaryDirectory() as tmp:
             for name, args in JOB_SAMPLES:
                 t0, c0 = time.perf_counter(), _child_cpu()
-                subprocess.run([sys.executable, "-m", "sbotlab", *args], cwd=tmp, check=True, capture_output=True,
-                               env=env)
+                proc = subprocess.run([sys.executable, "-m", "sbotlab", *args], cwd=tmp, capture_output=True,
+                                      text=True, env=env)
+                if proc.returncode:  # say why: the sample's own message, not only its exit status
+                    raise RuntimeError(f"the {name} sample `sbotlab {' '.join(args)}` failed (exit {proc.returncode}):"
+                                       f"\n{proc.stderr[-2000:]}")
                 times[name].append((time.perf_counter() - t0, _child_cpu() - c0))
     out = {}
     for name, ts in times.items():
@@ -457,7 +462,7 @@ def job_kind(rule: str) -> str:
         return "notebook"
     if rule in ENGINE_RULES:
         return "engine_job"
-    return "figure_job" if rule in FIGURE_RULES else "data_job"
+    return "figure_job" if rule.startswith(FIGURE_RULE_PREFIX) else "data_job"
 
 
 def project(config: dict, jobs: dict, unit: dict, cores: int, pooled_runs: int, racing_fraction: float) -> dict:

@@ -201,6 +201,3 @@ def noise_params():
     return variant_params(settings=lambda wc: settings(noise=variant_cfg(wc)["noise"]))
 
 
-def figure_datasets(wc):
-    """The datasets figure ``wc.figure`` is drawn from (sbotlab.plots.figures.FIGURES), in data/<scale>/."""
-    return _figures.dataset_paths(wc.figure, DATA)

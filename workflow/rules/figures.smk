@@ -1,59 +1,44 @@
 # Stage 'figures': every figure of sbotlab.plots.figures.FIGURES, by its ID: the
 # paper's (fig3, fig4a, fig4b, fig5) and ours (sbotlab-<name>).  A still figure
-# is figures/<scale>/<ID>.png with a PDF beside it (rule `figure`), an
-# animation figures/<scale>/<ID>.gif (rule `animation`); both run
-# `sbotlab figure ID DATASET... --out PATH` on the datasets the table names.
+# is figures/<scale>/<ID>.png with a PDF beside it, an animation
+# figures/<scale>/<ID>.gif.  The figures of one dataset are one job, rule
+# figures_<dataset> (figures.groups()): `sbotlab figure ID,ID... DATASET
+# --out-dir FOLDER` pays its imports and reads the dataset once for all of them.
 # A new figure is a row of that table: no change here.  The table is read
-# without importing any plotting library (figure_datasets: common.smk).
+# without importing any plotting library.
 
 
-rule figure:
-    input:
-        figure_datasets,
-    output:
-        png=f"{FIGURES}/{{figure}}.png",
-        pdf=f"{FIGURES}/{{figure}}.pdf",
-    log:
-        f"{LOGS}/figures/{{figure}}.log",
-    benchmark:
-        f"{BENCH}/figures/{{figure}}.tsv"
-    params:
-        **COMMON,
-    wildcard_constraints:
-        figure="|".join(_figures.ids(animations=False)),
-    threads: 1
-    conda:
-        conda_env
-    resources:
-        runtime=10,
-        mem_mb=2000,
-    shell:
-        "{params.sbotlab} figure {wildcards.figure} {input} --out {output.png} "
-        "--workflow-config {params.config_json} > {log} 2>&1"
+def figure_folder(wildcards, output):
+    """The folder a figure job writes its figures into: that of its outputs."""
+    return str(Path(output[0]).parent)
 
 
-rule animation:
-    input:
-        figure_datasets,
-    output:
-        f"{FIGURES}/{{figure}}.gif",
-    log:
-        f"{LOGS}/figures/{{figure}}.log",
-    benchmark:
-        f"{BENCH}/figures/{{figure}}.tsv"
-    params:
-        **COMMON,
-    wildcard_constraints:
-        figure="|".join(_figures.ids(animations=True)),
-    threads: 1
-    conda:
-        conda_env
-    resources:
-        runtime=10,
-        mem_mb=2000,
-    shell:
-        "{params.sbotlab} figure {wildcards.figure} {input} --out {output} "
-        "--workflow-config {params.config_json} > {log} 2>&1"
+for _group, _ids in _figures.groups().items():
+
+    rule:
+        name:
+            f"figures_{_group}"
+        input:
+            _figures.dataset_paths(_ids[0], DATA),
+        output:
+            [f"{FIGURES}/{name}" for figure in _ids for name in _figures.output_files(figure)],
+        log:
+            f"{LOGS}/figures/{_group}.log",
+        benchmark:
+            f"{BENCH}/figures/{_group}.tsv"
+        params:
+            **COMMON,
+            ids=",".join(_ids),
+            out_dir=figure_folder,
+        threads: 1
+        conda:
+            conda_env
+        resources:
+            runtime=10,
+            mem_mb=2000,
+        shell:
+            "{params.sbotlab} figure {params.ids} {input} --out-dir {params.out_dir} "
+            "--workflow-config {params.config_json} > {log} 2>&1"
 
 
 # Every figure whose datasets this build makes: all of them, unless it analyses the reference controller

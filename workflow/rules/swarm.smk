@@ -98,21 +98,22 @@ use rule scalability as swarm_scalability with:
         settings=settings(scalability=SCALABILITY, robot_tests={"time_cap": config["robot_tests"]["time_cap"]}),
 
 
-# The animated trials of the evolved controller, drawn as the cloned controller's are (rule animation).
-use rule animation as swarm_animation with:
+# The animated trials of the evolved controller, drawn as the cloned controller's are (rule figures_scalability),
+# in one job.
+use rule figures_scalability as swarm_figures with:
     input:
         f"{SDATA}/scalability.nc",
     output:
-        f"{FIGURES}/swarm/n{{n}}/{{figure}}.gif",
+        [f"{FIGURES}/swarm/n{{n}}/{figure}.gif" for figure in SWARM_FIGURES],
     log:
-        f"{LOGS}/figures/swarm/n{{n}}/{{figure}}.log",
+        f"{LOGS}/figures/swarm/n{{n}}/figures.log",
     benchmark:
-        f"{BENCH}/figures/swarm/n{{n}}/{{figure}}.tsv"
+        f"{BENCH}/figures/swarm/n{{n}}/figures.tsv"
     params:
         sbotlab=SBOTLAB,
         config_json=swarm_config_json,
-    wildcard_constraints:
-        figure="|".join(SWARM_FIGURES),
+        ids=",".join(SWARM_FIGURES),
+        out_dir=figure_folder,
 
 
 ALL_TARGETS += [f"{DATA}/swarm/n{n}/scalability.nc" for n in SWARM_N]
