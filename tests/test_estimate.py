@@ -98,6 +98,18 @@ def test_the_figure_job_sample_is_the_workflow_s_job_for_the_evolution():
     assert estimate.job_kind(figures.rule_name(args[1].split(",")[0])) == "figure_job"
 
 
+def test_a_failing_dry_run_says_why_wherever_snakemake_wrote_it(monkeypatch):
+    """Snakemake writes a missing input to stdout, a bad config to stderr: the error carries both."""
+    import subprocess
+
+    def fails(cmd, **kwargs):
+        return subprocess.CompletedProcess(cmd, 1, stdout="MissingInputException in rule figures_evolution",
+                                           stderr="Using workflow specific profile profiles/default")
+    monkeypatch.setattr(estimate.subprocess, "run", fails)
+    with pytest.raises(RuntimeError, match=r"(?s)dry run failed.*profile.*MissingInputException in rule figures_e"):
+        estimate._dry_run(".", "--config", "scale=test")
+
+
 @pytest.mark.slow  # runs the sample commands in processes of their own
 def test_a_failing_job_sample_says_which_and_why(monkeypatch):
     monkeypatch.setattr(estimate, "JOB_SAMPLES", (("figure_job", ["figure", "nope", "x.nc", "--out", "x.png"]),))

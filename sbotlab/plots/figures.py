@@ -63,6 +63,7 @@ def _figure(plot, datasets, help, paper=""):
 
 
 _P = "sbotlab.plots."
+RULE_PREFIX = "figures_"  # the workflow's rule for the figures of dataset D is figures_D (rule_name)
 FIGURES: dict[str, FigureSpec] = {
     # the paper's figures
     "fig3": _figure(_P + "trial:plot_snapshots", [contracts.SNAPSHOTS],
@@ -152,7 +153,7 @@ def groups() -> dict[str, list[str]]:
 def rule_name(figure_id: str) -> str:
     """The workflow rule whose job draws ``figure_id``: ``figures_<group>`` (``groups``)."""
     spec(figure_id)
-    return next(f"figures_{name}" for name, members in groups().items() if figure_id in members)
+    return next(f"{RULE_PREFIX}{name}" for name, members in groups().items() if figure_id in members)
 
 
 def dataset_paths(figure_id: str, data_dir: str) -> list[str]:

@@ -252,7 +252,8 @@ def _dry_run(root, *args) -> str:
     cmd = [sys.executable, "-m", "snakemake", "-n", "--forceall", "--nolock", *args]
     out = subprocess.run(cmd, cwd=root, capture_output=True, text=True)
     if out.returncode != 0:
-        raise RuntimeError(f"snakemake dry run failed:\n{out.stderr[-2000:]}")
+        # Snakemake writes some of its errors (a missing input) to stdout
+        raise RuntimeError(f"snakemake dry run failed:\n{out.stderr[-2000:]}\n{out.stdout[-2000:]}")
     return out.stdout + out.stderr
 
 

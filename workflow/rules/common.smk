@@ -103,11 +103,13 @@ def every_named_file():
 
     All of them are targets, so a deleted intermediate dataset (a run, the
     combined evolution, a selection chunk) is rebuilt, not silently missing
-    while the files made from it look up to date.
+    while the files made from it look up to date.  The figure jobs' files are
+    not: a build targets the figures of the datasets it makes (FIGURES_MADE,
+    figures.smk), and a reference build makes no evolution to draw.
     """
     files = []
     for r in workflow.rules:
-        if r.name == "all":
+        if r.name == "all" or r.name.startswith(_figures.RULE_PREFIX):
             continue
         for f in [*r.input, *r.output]:
             if isinstance(f, str) and "{" not in f and f not in files:

@@ -17,7 +17,7 @@ for _group, _ids in _figures.groups().items():
 
     rule:
         name:
-            f"figures_{_group}"
+            f"{_figures.RULE_PREFIX}{_group}"
         input:
             _figures.dataset_paths(_ids[0], DATA),
         output:
