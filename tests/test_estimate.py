@@ -181,9 +181,10 @@ def test_the_test_scale_projection_costs_every_job_the_build_ran_at_the_measured
 
     At the test scale every job is all fixed cost: an interpreter, its imports and compiling its kernels, which
     the compilation cache's state moves (the samples compile theirs, as a fresh build's jobs do; the shared
-    build's jobs share the suite's cache). In fresh-clone suites the projection has come out between 38 % below
-    and 46 % above the build's benchmark files (docs/measurements/2026-12-test-suite-times.md), so the bound is
-    a half to one and a half times: it catches a rule costed twice or not at all, or a unit gone wrong.
+    build's jobs share the suite's cache), and the samples run while the suite loads both cores. In fresh-clone
+    suites the projection has come out between 38 % below and 50 % above the build's benchmark files (8 % below
+    for a build alone; docs/measurements/2026-12-test-suite-times.md), so the bound is a half to twice: it
+    catches a rule costed twice or not at all, or a unit gone wrong.
     """
     benchmarks = list((e2e_root / "benchmarks" / "test").rglob("*.tsv"))
     measured = _benchmark_seconds(e2e_root, "cpu_time")
@@ -191,7 +192,7 @@ def test_the_test_scale_projection_costs_every_job_the_build_ran_at_the_measured
     r = test_scale_estimate
     assert r["rules"]["evolve"]["jobs"] == 2 and "book" in r["rules"] and "workflow_config" not in r["rules"]
     assert sum(row["jobs"] for row in r["rules"].values()) == len(benchmarks), "a job costed twice or not at all"
-    assert 0.5 * measured <= r["job_cpu_seconds"] <= 1.5 * measured, (r["job_cpu_seconds"], measured)
+    assert 0.5 * measured <= r["job_cpu_seconds"] <= 2 * measured, (r["job_cpu_seconds"], measured)
 
 
 def test_chunk_runtime_estimate_grows_with_the_pool():
