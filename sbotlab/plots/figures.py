@@ -181,21 +181,27 @@ def make_figures(figure_ids, inputs, outs, config=None) -> list:
     from sbotlab.data.io import dataset_config
     from sbotlab.plots.common import save_animation, save_figure
 
-    entries = [spec(figure_id) for figure_id in figure_ids]
-    first = entries[0]
-    for figure_id, entry in zip(figure_ids, entries):
-        if entry.datasets != first.datasets:
-            raise ValueError(f"figures {figure_ids[0]!r} and {figure_id!r} are drawn from different datasets")
-    if len(inputs) != len(first.datasets):
-        raise ValueError(f"figure {figure_ids[0]!r} takes {len(first.datasets)} dataset(s) "
-                         f"({', '.join(c.path for c in first.datasets)}), got {len(inputs)}")
-    datasets = [contract.load(path) for contract, path in zip(first.datasets, inputs)]
+    datasets = [contract.load(path) for contract, path in zip(check_group(figure_ids, len(inputs)), inputs)]
     config = config or dataset_config(datasets[0])
     written = []
-    for figure_id, entry, out in zip(figure_ids, entries, outs, strict=True):
+    for figure_id, out in zip(figure_ids, outs, strict=True):
         drawn = draw(figure_id, datasets, config)
-        written += [save_animation(drawn, out)] if entry.is_animation else save_figure(drawn, out)
+        written += [save_animation(drawn, out)] if spec(figure_id).is_animation else save_figure(drawn, out)
     return written
+
+
+def check_group(figure_ids, n_inputs: int) -> tuple:
+    """The contracts of the datasets that all of ``figure_ids`` are drawn from, given ``n_inputs`` of them;
+    ValueError naming the figures if they are drawn from different datasets, or the count is not theirs."""
+    first = spec(figure_ids[0]).datasets
+    for figure_id in figure_ids:
+        if spec(figure_id).datasets != first:
+            raise ValueError(f"figures {figure_ids[0]!r} and {figure_id!r} are drawn from different datasets "
+                             "(one command draws figures of the same datasets)")
+    if n_inputs != len(first):
+        raise ValueError(f"figure {figure_ids[0]!r} takes {len(first)} dataset(s) "
+                         f"({', '.join(c.path for c in first)}), got {n_inputs}")
+    return first
 
 
 def figure_arguments(p):
@@ -223,26 +229,22 @@ def run(args) -> int:
             raise UsageError(f"unknown figure {name!r}; 'sbotlab figure list' names them")
     if len(set(names)) != len(names):
         raise UsageError(f"figure: {args.name!r} names a figure twice")
-    entries = [FIGURES[name] for name in names]
     if not args.inputs or not (args.out or args.out_dir):
         raise UsageError("figure: give the input dataset(s) and --out (or --out-dir)")
-    for name, entry in zip(names, entries):
-        if entry.datasets != entries[0].datasets:
-            raise UsageError(f"figure: {names[0]!r} and {name!r} are drawn from different datasets "
-                             "(one command draws figures of the same datasets)")
-    entry = entries[0]
-    if len(args.inputs) != len(entry.datasets):
-        raise UsageError(f"figure {names[0]!r} takes {len(entry.datasets)} dataset(s) "
-                         f"({', '.join(c.path for c in entry.datasets)}), got {len(args.inputs)}")
+    try:
+        check_group(names, len(args.inputs))
+    except ValueError as exc:
+        raise UsageError(str(exc)) from exc
     if args.out:
         if len(names) > 1:
             raise UsageError("figure: several IDs are written with --out-dir, not --out")
+        entry = FIGURES[names[0]]
         wanted = entry.suffixes[0]
         if not args.out.endswith(wanted):
             raise UsageError(f"figure {names[0]!r} is written as {' + '.join(entry.suffixes)}: --out must end in {wanted}")
         outs = [writable_output(args.out)]
     else:
-        outs = [writable_output(f"{args.out_dir}/{name}{FIGURES[name].suffixes[0]}") for name in names]
+        outs = [writable_output(f"{args.out_dir}/{output_files(name)[0]}") for name in names]
     config = load_workflow_config(args.workflow_config)
     for path in make_figures(names, args.inputs, outs, config):
         print(f"wrote {path}")
