@@ -67,6 +67,36 @@ def test_batch_decode_puts_batch_last():
         np.testing.assert_array_equal(np.asarray(a)[..., 3], np.asarray(b))
 
 
+
+def _kernels_lowered(fn):
+    """How many programs JAX lowers (compiled now or read from the compilation cache) while fn() runs."""
+    import jax.monitoring
+
+    events = []
+    listener = lambda event, duration, **_: events.append(event)  # noqa: E731
+    jax.monitoring.register_event_duration_secs_listener(listener)
+    try:
+        fn()
+    finally:
+        jax.monitoring.unregister_event_duration_listener(listener)
+    return events.count("/jax/core/compile/jaxpr_to_mlir_module_duration")
+
+
+def test_a_concrete_genotype_is_cut_up_without_a_kernel_per_slice():
+    # A new batch size compiles gene_to_tau's few kernels, not one per slice and reshape of the layout
+    # (a process decodes genotype batches of many sizes: populations, selection pools, single controllers).
+    tau_alone = _kernels_lowered(lambda: ctrnn.gene_to_tau(np.zeros((10, 29), np.float32)))
+    assert tau_alone > 0  # the count sees compilations
+    assert _kernels_lowered(lambda: ctrnn.decode(np.zeros((31, ctrnn.GENOTYPE_LENGTH), np.float32))) <= tau_alone
+    # Under a trace, decode slices in JAX, with the same genes in the same places.
+    import jax
+
+    g = np.random.default_rng(5).uniform(-10, 10, (4, ctrnn.GENOTYPE_LENGTH)).astype(np.float32)
+    traced, concrete = jax.jit(ctrnn.decode)(g), ctrnn.decode(g)
+    for name in ctrnn.Params._fields:
+        if name != "tau":  # the one computed part, which XLA may fuse differently inside a larger program
+            np.testing.assert_array_equal(np.asarray(getattr(traced, name)), np.asarray(getattr(concrete, name)))
+
 def test_hand_computed_single_synapse():
     # One synapse GA -> neuron 1 of weight 2, tau = 0.2 s: y1 = 0 + 0.2 * (2 * 1) / 0.2 = 2.
     w_in = np.zeros((11, 10))

@@ -61,18 +61,24 @@ def decode(genotype) -> Params:
     e.g. ``w_in`` of shape (11, 10, G): the engine keeps every batch axis
     trailing so that XLA vectorises along it.
     """
-    g = jnp.asarray(genotype, dtype=jnp.float32)
+    # Slicing and reshaping copy the genes exactly, so a concrete genotype is cut up in NumPy and each part
+    # copied to the device as it is: in JAX, every slice, reshape and jnp.asarray is a kernel to compile for
+    # each new batch size.  Under a trace, in JAX.
+    traced = isinstance(genotype, jax.core.Tracer)
+    xp = jnp if traced else np
+    g = xp.asarray(genotype, dtype=np.float32)
     if g.shape[-1] != GENOTYPE_LENGTH:
         raise ValueError(f"genotype must have {GENOTYPE_LENGTH} genes, got shape {g.shape}")
     lead = g.shape[:-1]
-    g = jnp.moveaxis(g, -1, 0)  # (263, *batch)
+    g = xp.moveaxis(g, -1, 0)  # (263, *batch)
     parts = {}
     start = 0
     for name, shape in LAYOUT:
         size = int(np.prod(shape))
-        parts[name] = g[start:start + size].reshape(shape + lead)
+        part = g[start:start + size].reshape(shape + lead)
+        parts[name] = part if traced else jax.device_put(np.ascontiguousarray(part))
         start += size
-    parts["tau"] = gene_to_tau(parts["tau"])
+    parts["tau"] = gene_to_tau(parts["tau"])  # in JAX: its power must be XLA's, bit for bit
     return Params(**parts)
 
 

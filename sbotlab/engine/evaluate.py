@@ -424,7 +424,7 @@ def run_trial_sets(sets, noise_scale: float = 1.0, world_overrides=None, *, segm
     w = _world(noise_scale, world_overrides)
     # Each set's genotypes are decoded on their own, as run_trials decodes them,
     # and the tables joined along the batch axis (last).
-    nets = [ctrnn.decode(jnp.asarray(g)) for g, _ in sets]
+    nets = [ctrnn.decode(g) for g, _ in sets]
     nets = nets[0] if len(nets) == 1 else jax.tree.map(lambda *p: np.concatenate(p, axis=-1), *nets)
     row_gs, col_sets, offset = [], [], 0
     for g, t in sets:
@@ -459,7 +459,7 @@ def run_trials(genotypes, trials: Trials, noise_scale: float = 1.0, world_overri
                               segment_steps=segment_steps, executed=executed)[0]
     g, trials = _checked_set(genotypes, trials)
     w = _world(noise_scale, world_overrides)
-    nets = ctrnn.decode(jnp.asarray(g))
+    nets = ctrnn.decode(g)
     G, N = g.shape[0], len(trials)
     row_g, cols = _rows(g, trials)
     w_tree = jax.tree.map(lambda x: jnp.asarray(x, jnp.float32), w)
@@ -569,7 +569,7 @@ def record(genotype, trials: Trials, noise_scale: float = 1.0, world_overrides=N
         raise ValueError(f"record() takes one genotype, got {g.shape[0]}")
     trials = _validate_trials(trials)
     w = _world(noise_scale, world_overrides)
-    net = ctrnn.decode(jnp.asarray(g[0]))
+    net = ctrnn.decode(g[0])
     w_tree = jax.tree.map(lambda x: jnp.asarray(x, jnp.float32), w)
     N = len(trials)
     cols = (

@@ -232,7 +232,7 @@ def _run(genotype, trials, rule, world_overrides, noise_scale, frames: bool):
     trials = evaluate._validate_trials(trials)
     rule = check_rule(ProtocolRule(*rule))
     w = protocol_world(rule, world_overrides, noise_scale)
-    net = ctrnn.decode(jnp.asarray(g[0]))
+    net = ctrnn.decode(g[0])
     w_tree = jax.tree.map(lambda x: jnp.asarray(x, jnp.float32), w)
     cols = (np.asarray(trials.alpha, np.float32), np.asarray(trials.beta, np.float32),
             np.asarray(trials.distance, np.float32), np.asarray(trials.key, np.uint32))

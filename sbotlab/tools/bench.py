@@ -242,7 +242,7 @@ def profile_parts(rows: int | None = None, steps: int = 4 * paper.MAX_STEPS, rep
     # One network per row, batch axis last, weights target-major and firing
     # rates carried, as the evaluator runs them.
     net = ctrnn.target_major(
-        ctrnn.decode(jnp.asarray(rng.uniform(-ctrnn.GENE_RANGE, ctrnn.GENE_RANGE, (rows, ctrnn.GENOTYPE_LENGTH)))))
+        ctrnn.decode(rng.uniform(-ctrnn.GENE_RANGE, ctrnn.GENE_RANGE, (rows, ctrnn.GENOTYPE_LENGTH))))
     w = jax.tree.map(lambda x: jnp.asarray(x, jnp.float32), evaluate.world_params(max_steps=10**6))
     params = world.Params(net=net, world=w)
     keys = jax.random.key_data(jax.random.split(jax.random.key(seed), rows))
