@@ -104,7 +104,7 @@ use rule figures_scalability as swarm_figures with:
     input:
         f"{SDATA}/scalability.nc",
     output:
-        [f"{FIGURES}/swarm/n{{n}}/{figure}.gif" for figure in SWARM_FIGURES],
+        [f"{FIGURES}/swarm/n{{n}}/{name}" for figure in SWARM_FIGURES for name in _figures.output_files(figure)],
     log:
         f"{LOGS}/figures/swarm/n{{n}}/figures.log",
     benchmark:
@@ -117,4 +117,5 @@ use rule figures_scalability as swarm_figures with:
 
 
 ALL_TARGETS += [f"{DATA}/swarm/n{n}/scalability.nc" for n in SWARM_N]
-ALL_TARGETS += [f"{FIGURES}/swarm/n{n}/{figure}.gif" for n in SWARM_N for figure in SWARM_FIGURES]
+ALL_TARGETS += [f"{FIGURES}/swarm/n{n}/{name}" for n in SWARM_N for figure in SWARM_FIGURES
+                for name in _figures.output_files(figure)]
