@@ -4,7 +4,9 @@ Each page is opened from a copy of the built HTML into which a small probe
 script is inserted first thing in ``<head>``.  The probe records every
 resource that fails to load and every script error, waits for MathJax, and
 writes what it saw (the images, their sizes, the links around them) into the
-DOM, which ``chromium --dump-dom`` prints.  The test then asserts that
+DOM, which the test reads back.  One browser opens every page in turn
+(``tests/headless.py``), and its log of each page (failed requests, messages,
+uncaught exceptions) is kept beside the page.  The test then asserts that
 
 * every page loads with no failed request and no network request at all;
 * every image has loaded, and each figure opens full size when clicked;
@@ -27,11 +29,11 @@ import json
 import os
 import re
 import shutil
-import subprocess
 from pathlib import Path
 
 import pytest
 
+from headless import Browser
 from sbotlab.book import dag as book_dag, run as book_run
 from sbotlab.plots.common import MIN_FONT_KEY
 
@@ -45,7 +47,9 @@ CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome", "google-chrom
 ALLOWED_ERRORS = (re.compile(r"Identifier 'THEBE_JS_URL' has already been declared"),)
 WINDOW = (1280, 2400)  # a laptop screen's width: the page width the figures must be readable at
 MIN_RENDERED_PT = 9.0
-BUDGET_MS = 15000
+PROBE_REPORTED = "document.getElementById('sbotlab-probe')"  # the probe below has written its report
+# a page without the probe: loaded, and every math span typeset
+PAGE_LOADED = "document.readyState === 'complete' && !document.querySelector('.math:not(:has(mjx-container))')"
 SCREENSHOTS = ("scorecard", "model")
 
 PROBE = r"""<script>
@@ -93,23 +97,12 @@ def chromium_args(exe: str) -> list[str]:
     return [exe, "--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
             "--host-resolver-rules=MAP * ~NOTFOUND", "--proxy-server=http://127.0.0.1:9",
             "--no-first-run", "--disable-extensions", "--disable-background-networking",
-            "--allow-file-access-from-files", f"--window-size={WINDOW[0]},{WINDOW[1]}",
-            f"--virtual-time-budget={BUDGET_MS}"]
+            "--allow-file-access-from-files", f"--window-size={WINDOW[0]},{WINDOW[1]}"]
 
 
-def dump_dom(exe: str, page: Path) -> tuple[str, str]:
-    proc = subprocess.run(chromium_args(exe) + ["--enable-logging=stderr", "--v=0", "--dump-dom", page.as_uri()],
-                          capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 0, f"chromium failed on {page.name}: {proc.stderr[-2000:]}"
-    return proc.stdout, proc.stderr
-
-
-def screenshot(exe: str, page: Path, out: Path) -> Path:
-    out.parent.mkdir(parents=True, exist_ok=True)
-    proc = subprocess.run(chromium_args(exe) + [f"--screenshot={out}", page.as_uri()],
-                          capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 0 and out.exists(), f"no screenshot of {page.name}: {proc.stderr[-2000:]}"
-    return out
+def probe_report(dom: str) -> dict | None:
+    m = re.search(r'<script type="application/json" id="sbotlab-probe">(.*?)</script>', dom, flags=re.S)
+    return json.loads(m.group(1)) if m else None
 
 
 def probed_copy(html_dir: Path, dest: Path) -> Path:
@@ -159,18 +152,45 @@ def built_html(request) -> Path:
 
 
 @pytest.fixture(scope="module")
-def rendered(chromium, built_html, tmp_path_factory):
-    """{page name: (probe report, dumped DOM, chromium's log)} for every page of the table of contents."""
+def browser(chromium):
+    """One browser for every page this module opens (a browser started per page costs about 2 CPU-s)."""
+    with Browser(chromium_args(chromium)) as b:
+        yield b
+
+
+@pytest.fixture(scope="module")
+def rendered(browser, built_html, tmp_path_factory):
+    """{page name: (probe report, its DOM, the browser's log of it)} for every page of the table of contents."""
     copy = probed_copy(built_html, tmp_path_factory.mktemp("browser") / "html")
     pages = {}
     names = [p.stem for p in sorted(copy.glob("*.html"))
              if p.stem not in ("search", "genindex") and "sbotlabProbe" in p.read_text(encoding="utf-8")]
     for name in names:
-        dom, log = dump_dom(chromium, copy / f"{name}.html")
-        m = re.search(r'<script type="application/json" id="sbotlab-probe">(.*?)</script>', dom, flags=re.S)
-        assert m, f"{name}.html: the page never finished loading within {BUDGET_MS} ms (no probe report)"
-        pages[name] = (json.loads(m.group(1)), dom, log)
+        dom, log = browser.open((copy / f"{name}.html").as_uri(), PROBE_REPORTED)
+        pages[name] = (probe_report(dom), dom, "\n".join(log))
     return pages
+
+
+def network_problems(name: str, probe: dict, log: str) -> list[str]:
+    """What a page's probe and the browser's log of it say failed to load or went to the network."""
+    problems = [f"{name}: failed {r}" for r in probe["failed"]]
+    problems += [f"{name}: network request {r}" for r in probe["resources"] if r.startswith(("http:", "https:"))]
+    problems += [f"{name}: {line.strip()}" for line in log.splitlines()
+                 if "net::ERR_" in line or "Failed to load resource" in line]
+    return problems
+
+
+@pytest.mark.slow
+def test_the_probe_and_the_log_see_a_missing_file_and_a_network_request(browser, tmp_path):
+    page = tmp_path / "broken.html"
+    page.write_text("<html><head>" + PROBE + '</head><body><p>text</p><img src="missing.png">'
+                    '<script src="https://cdn.example.org/lib.js"></script></body></html>', encoding="utf-8")
+    dom, log = browser.open(page.as_uri(), PROBE_REPORTED)
+    probe = probe_report(dom)
+    assert [img["complete"] and img["natural"] > 0 for img in probe["images"]] == [False]
+    problems = "\n".join(network_problems("broken", probe, "\n".join(log)))
+    assert "missing.png" in problems and "cdn.example.org/lib.js" in problems, problems
+    assert "net::ERR_" in problems, problems
 
 
 @pytest.mark.slow
@@ -182,12 +202,7 @@ def test_every_page_of_the_toc_was_opened(rendered, built_html):
 
 @pytest.mark.slow
 def test_pages_load_with_no_failed_and_no_network_request(rendered):
-    problems = []
-    for name, (probe, _dom, log) in rendered.items():
-        problems += [f"{name}: failed {r}" for r in probe["failed"]]
-        problems += [f"{name}: network request {r}" for r in probe["resources"] if r.startswith(("http:", "https:"))]
-        problems += [f"{name}: {line.strip()}" for line in log.splitlines()
-                     if "net::ERR_" in line or "Failed to load resource" in line]
+    problems = [p for name, (probe, _dom, log) in rendered.items() for p in network_problems(name, probe, log)]
     assert not problems, "\n".join(problems)
 
 
@@ -279,10 +294,11 @@ def ink_share(png: Path) -> float:
 
 
 @pytest.mark.slow
-def test_screenshots_of_the_scorecard_and_the_model_page(chromium, built_html):
+def test_screenshots_of_the_scorecard_and_the_model_page(browser, built_html):
     out_dir = built_html.parent / "screenshots"
     for name in SCREENSHOTS:
-        png = screenshot(chromium, built_html / f"{name}.html", out_dir / f"{name}.png")
+        png = browser.screenshot((built_html / f"{name}.html").as_uri(), PAGE_LOADED, out_dir / f"{name}.png",
+                                  WINDOW)
         assert 0.01 < ink_share(png) < 0.6, f"{png} looks blank or solid (ink on {ink_share(png):.1%} of it)"
     # Each verdict the scorecard's page holds is painted in its colour (the stylesheet reached the browser).
     page = (built_html / "scorecard.html").read_text(encoding="utf-8")

@@ -1,8 +1,13 @@
 """CTRNN (eq. 1) against hand-computed values and a NumPy reference."""
+import jax
 import numpy as np
 import pytest
 
 from sbotlab.engine import ctrnn
+
+# The step compiled as the engine runs it (inside a program): called op by op, each of its operations
+# would be compiled as a program of its own, for each shape.
+step = jax.jit(ctrnn.step)
 
 
 def reference_step(p, y, inputs, dt=0.2):
@@ -89,8 +94,6 @@ def test_a_concrete_genotype_is_cut_up_without_a_kernel_per_slice():
     assert tau_alone > 0  # the count sees compilations
     assert _kernels_lowered(lambda: ctrnn.decode(np.zeros((31, ctrnn.GENOTYPE_LENGTH), np.float32))) <= tau_alone
     # Under a trace, decode slices in JAX, with the same genes in the same places.
-    import jax
-
     g = np.random.default_rng(5).uniform(-10, 10, (4, ctrnn.GENOTYPE_LENGTH)).astype(np.float32)
     traced, concrete = jax.jit(ctrnn.decode)(g), ctrnn.decode(g)
     for name in ctrnn.Params._fields:
@@ -106,7 +109,7 @@ def test_hand_computed_single_synapse():
     p = zero_params(w_in=w_in, w_out=w_out, out_bias=[0.0, 3.0, 0.0])
     inputs = np.zeros(11, np.float32)
     inputs[0] = 1.0
-    y, out = ctrnn.step(p, np.zeros(10, np.float32), inputs)
+    y, out = step(p, np.zeros(10, np.float32), inputs)
     expected_y = np.zeros(10)
     expected_y[0] = 2.0
     np.testing.assert_allclose(np.asarray(y), expected_y, atol=1e-6)
@@ -122,7 +125,7 @@ def test_hand_computed_leak_and_recurrence():
     p = zero_params(w_rec=w_rec, tau=np.full(10, 2.0), bias=np.full(10, 1.0))
     y0 = np.zeros(10, np.float32)
     y0[0], y0[1] = 3.0, -1.0
-    y, _ = ctrnn.step(p, y0, np.zeros(11, np.float32))
+    y, _ = step(p, y0, np.zeros(11, np.float32))
     z0 = 1 / (1 + np.exp(-0.0))  # neuron 2's firing Z(-1 + 1)
     expected = y0 + 0.1 * (-y0)
     expected[0] = 3.0 + 0.1 * (-3.0 - 4.0 * z0)
@@ -139,7 +142,7 @@ def test_matches_numpy_reference_over_steps():
         for _ in range(20):
             inputs = rng.uniform(0, 1, 11)
             y, out = reference_step(p, y, inputs)
-            yj, outj = ctrnn.step(p, yj, inputs.astype(np.float32))
+            yj, outj = step(p, yj, inputs.astype(np.float32))
             np.testing.assert_allclose(np.asarray(yj), y, rtol=2e-4, atol=2e-4)
             np.testing.assert_allclose(np.asarray(outj), out, rtol=1e-4, atol=1e-5)
 
@@ -148,9 +151,9 @@ def test_robot_axis_broadcasts_against_params():
     g = np.random.default_rng(5).uniform(-10, 10, 263).astype(np.float32)
     p = ctrnn.decode(g)
     inputs = np.random.default_rng(6).uniform(0, 1, (2, 11)).astype(np.float32)
-    y2, out2 = ctrnn.step(p, np.zeros((2, 10), np.float32), inputs)
+    y2, out2 = step(p, np.zeros((2, 10), np.float32), inputs)
     for r in range(2):
-        y1, out1 = ctrnn.step(p, np.zeros(10, np.float32), inputs[r])
+        y1, out1 = step(p, np.zeros(10, np.float32), inputs[r])
         np.testing.assert_allclose(np.asarray(y2[r]), np.asarray(y1), rtol=1e-6)
         np.testing.assert_allclose(np.asarray(out2[r]), np.asarray(out1), rtol=1e-6)
 
@@ -158,8 +161,6 @@ def test_robot_axis_broadcasts_against_params():
 def test_target_major_weights_and_carried_firing_are_bitwise_the_plain_step():
     # The engine's loop form (weights target-major, firing rates carried) must
     # not change a bit of any trial; a batch of networks, both robots, 30 steps.
-    import jax
-
     rng = np.random.default_rng(9)
     p = ctrnn.decode(rng.uniform(-10, 10, (64, 263)).astype(np.float32))
     tm = ctrnn.target_major(p)

@@ -1,7 +1,10 @@
 """Camera sectors, the two-adjacent-sectors rule, GS / GG / GA."""
+import functools
+
+import jax
+import jax.numpy as jnp
 import numpy as np
 import pytest
-import jax.numpy as jnp
 
 from placed import placed_state
 from sbotlab.engine import sensors, world
@@ -10,14 +13,22 @@ R = 5.8
 RANGE = 50.0
 
 
+# Compiled as the engine runs it (inside a program), once per padded batch size: called op by op, each
+# batch size would compile every operation as a program of its own.
+_camera = jax.jit(sensors.camera, static_argnums=(2, 3))
+
+
 def cam(distance, bearing_deg, dist_noise=0.0, angle_noise_deg=0.0):
     """Camera readings (K, 8) for K partner placements, computed as robot 0 of (2, K) arrays."""
     d = np.broadcast_to(np.asarray(distance, np.float32), np.broadcast(distance, bearing_deg).shape).ravel()
     b = np.broadcast_to(np.radians(np.asarray(bearing_deg, np.float64)).astype(np.float32), d.shape).ravel()
-    d2, b2 = np.stack([d, d]), np.stack([b, b])
-    out = sensors.camera(jnp.asarray(d2), jnp.asarray(b2), R, RANGE,
-                         jnp.full_like(d2, dist_noise), jnp.full_like(b2, np.radians(angle_noise_deg)))
-    return np.moveaxis(np.asarray(out)[0], 0, -1)  # (K, 8)
+    k = d.size
+    padded = 64 if k <= 64 else 1 << (k - 1).bit_length()  # few batch sizes, so few programs
+    d2 = np.full((2, padded), 40.0, np.float32)
+    b2 = np.zeros((2, padded), np.float32)
+    d2[:, :k], b2[:, :k] = d, b
+    out = _camera(d2, b2, R, RANGE, np.full_like(d2, dist_noise), np.full_like(b2, np.radians(angle_noise_deg)))
+    return np.moveaxis(np.asarray(out)[0, :, :k], 0, -1)  # (K, 8)
 
 
 def proximity(d):
@@ -89,7 +100,7 @@ def test_camera_noise_shifts_distance_and_angle():
 def test_relative_geometry_in_own_frame():
     pos = np.array([[[0.0], [0.0]], [[0.0], [20.0]]], np.float32)  # L at origin, R 20 cm to its +y
     head = np.array([[[1.0], [0.0]], [[0.0], [1.0]]], np.float32)  # L faces +x, R faces +y
-    f, l, d, b = (np.asarray(a)[:, 0] for a in sensors.relative(jnp.asarray(pos), jnp.asarray(head)))
+    f, l, d, b = (np.asarray(a)[:, 0] for a in jax.jit(sensors.relative)(pos, head))
     np.testing.assert_allclose(d, [20.0, 20.0])
     np.testing.assert_allclose(f, [0.0, -20.0], atol=1e-6)
     np.testing.assert_allclose(l, [20.0, 0.0], atol=1e-6)
@@ -117,8 +128,11 @@ def _state(pos_l, head_l_deg, pos_r, head_r_deg, aperture=(1.0, 1.0), gripper=-1
     return placed_state(pos_l, head_l_deg, pos_r, head_r_deg, aperture, gripper=gripper)
 
 
+_perceive = jax.jit(functools.partial(world.perceive, world.WorldParams()))
+
+
 def _inputs(state):
-    inputs, gs, _ = world.perceive(world.WorldParams(), state, jnp.zeros((2, 4)))
+    inputs, gs, _ = _perceive(state, np.zeros((2, 4), np.float32))
     return np.asarray(inputs), np.asarray(gs)
 
 
@@ -157,13 +171,14 @@ def test_vectorised_atan2_matches_numpy():
     y = np.concatenate([rng.normal(0, 10, 20000), rng.uniform(-1e-3, 1e-3, 2000), [0.0, 0.0, 1.0, -1.0, 3.0, -3.0]])
     x = np.concatenate([rng.normal(0, 10, 20000), rng.uniform(-1e-3, 1e-3, 2000), [1.0, -1.0, 0.0, 0.0, 3.0, -3.0]])
     y, x = y.astype(np.float32), x.astype(np.float32)
-    got = np.asarray(sensors.atan2(jnp.asarray(y), jnp.asarray(x)), np.float64)
+    atan2 = jax.jit(sensors.atan2)
+    got = np.asarray(atan2(y, x), np.float64)
     err = np.abs(got - np.arctan2(y.astype(np.float64), x.astype(np.float64)))
     assert np.minimum(err, 2 * np.pi - err).max() < 3e-7
     assert np.all((got >= -np.pi - 1e-6) & (got <= np.pi + 1e-6))
     # Mirror images give exactly mirrored angles (the two robots' views).
     nz = y != 0
-    mirrored = np.asarray(sensors.atan2(jnp.asarray(-y[nz]), jnp.asarray(x[nz])))
+    mirrored = np.asarray(atan2(-y[nz], x[nz]))
     np.testing.assert_array_equal(mirrored, -got[nz].astype(np.float32))
 
 
