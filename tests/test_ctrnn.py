@@ -72,7 +72,6 @@ def test_batch_decode_puts_batch_last():
         np.testing.assert_array_equal(np.asarray(a)[..., 3], np.asarray(b))
 
 
-
 def _kernels_lowered(fn):
     """How many programs JAX lowers (compiled now or read from the compilation cache) while fn() runs."""
     import jax.monitoring
@@ -99,6 +98,7 @@ def test_a_concrete_genotype_is_cut_up_without_a_kernel_per_slice():
     for name in ctrnn.Params._fields:
         if name != "tau":  # the one computed part, which XLA may fuse differently inside a larger program
             np.testing.assert_array_equal(np.asarray(getattr(traced, name)), np.asarray(getattr(concrete, name)))
+
 
 def test_hand_computed_single_synapse():
     # One synapse GA -> neuron 1 of weight 2, tau = 0.2 s: y1 = 0 + 0.2 * (2 * 1) / 0.2 = 2.
