@@ -52,7 +52,7 @@ class Browser:
         try:
             target = self.call("Target.createTarget", {"url": "about:blank"})["targetId"]
             self._session = self.call("Target.attachToTarget", {"targetId": target, "flatten": True})["sessionId"]
-            for domain in ("Page", "Network", "Log", "Runtime"):
+            for domain in ("Page", "Log", "Runtime"):
                 self.call(f"{domain}.enable", session=True)
         except BaseException:
             self.__exit__()
@@ -118,8 +118,8 @@ class Browser:
     def open(self, uri: str, ready: str, timeout: float = PAGE_TIMEOUT_S) -> tuple[str, list[str]]:
         """Open ``uri`` and wait until the JavaScript expression ``ready`` is true.
 
-        Returns the page's DOM (serialised) and its log: one line per failed request ("Failed to load
-        resource: <error> <url>"), per message the browser logged and per uncaught script exception.
+        Returns the page's DOM (serialised) and its log: one line per message the browser logged (a failed
+        request's reads "Failed to load resource: <error>", then its URL) and per uncaught script exception.
         """
         self._events.clear()
         self.call("Page.navigate", {"url": uri}, session=True)
@@ -144,15 +144,10 @@ class Browser:
         return out
 
     def _page_log(self) -> list[str]:
-        urls, lines = {}, []
+        lines = []
         for event in self._events:
             method, params = event.get("method"), event.get("params", {})
-            if method == "Network.requestWillBeSent":
-                urls[params["requestId"]] = params["request"]["url"]
-            elif method == "Network.loadingFailed":
-                lines.append(f"Failed to load resource: {params.get('errorText')} "
-                             f"{urls.get(params.get('requestId'), '?')}")
-            elif method == "Log.entryAdded":
+            if method == "Log.entryAdded":  # a failed request among them: "Failed to load resource: net::ERR_..."
                 entry = params["entry"]
                 lines.append(f"{entry.get('level')} {entry.get('source')}: {entry.get('text')} {entry.get('url', '')}")
             elif method == "Runtime.exceptionThrown":
